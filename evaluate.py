@@ -5,9 +5,12 @@
 
 ``--agent`` is ``expert``, ``random``, ``zero`` or ``sb3:PATH`` (a saved
 stable-baselines3 model; ``sb3:ALGO:PATH`` names the algorithm, default PPO).
-Episode i uses seed ``seed + i``. An episode succeeds when the env reports
-``info["success_held"]`` (end-effector within the threshold for the env's hold
-time, no flower contact). The JSON keys are the contract of DESIGN.md.
+Episode i uses seed ``seed + i``. An episode's outcome is ``info["is_success"]``
+at its last step, as stable-baselines3 and rl-zoo read it: the end-effector
+stayed within ``success_threshold`` for the env's ``hold_time`` with no flower
+contact, and the episode did not fail afterwards. A truncated episode that ends
+inside the 5 cm ball before the hold completes is not a success. The JSON keys
+are the contract of DESIGN.md.
 """
 
 from __future__ import annotations
@@ -150,6 +153,7 @@ def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> t
     success_time = None
     contact = crash = False
     reason = None
+    min_clearance = math.inf
     while True:
         action = agent.act(obs)
         obs, _, terminated, truncated, info = env.step(action)
@@ -157,21 +161,24 @@ def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> t
         if frames is not None:
             frames.append(_video_frame(env, obs))
         contact |= bool(info["flower_contact"])
-        if info["success_held"] and success_time is None:
+        min_clearance = min(min_clearance, float(info["ee_clearance"]))
+        if info["is_success"] and success_time is None:
             success_time = float(info["time"])
         reason = info["termination_reason"]
         crash |= reason in ("crash", "out_of_room", "non_finite")
         if terminated or truncated:
             break
     estimate = getattr(agent, "target_estimate", None)
+    success = bool(info["is_success"])  # the episode's outcome, as SB3 / rl-zoo read it
     result = {
         "seed": seed,
-        "success": success_time is not None,
+        "success": success,
         "ee_error_final_m": float(info["ee_error"]),
-        "time_to_success_s": success_time,
+        "time_to_success_s": success_time if success else None,
         "termination_reason": reason if terminated else "truncated",
         "flower_contact": contact,
         "crash": crash,
+        "ee_clearance_min_m": min_clearance,
         "sim_seconds": float(info["time"]),
         # Distance (m) of the agent's final target estimate to the true target, if it has one.
         "target_estimate_error_m": None if estimate is None
@@ -227,9 +234,11 @@ def summarize(env_id: str, agent: str, seed: int, results: list[dict], wall: flo
         "crash_rate": sum(r["crash"] for r in results) / n if n else 0.0,
         "sim_seconds": float(sum(r["sim_seconds"] for r in results)),
         "wall_seconds": wall,
+        # Over every episode whose agent ended with an estimate (success or not).
         "target_estimate_error_median_m": _median_or_none(
-            [r["target_estimate_error_m"] for r in results
-             if r["success"] and r["target_estimate_error_m"] is not None]),
+            [r["target_estimate_error_m"] for r in results if r["target_estimate_error_m"] is not None]),
+        "target_estimate_missing": sum(r["target_estimate_error_m"] is None for r in results),
+        "ee_clearance_min_m": float(min(r["ee_clearance_min_m"] for r in results)) if n else None,
         "per_episode": results,
     }
 
@@ -254,7 +263,10 @@ def format_table(s: dict[str, Any]) -> str:
         ("time to success median", "-" if tts is None else f"{tts:.2f} s"),
         ("flower contact rate", f"{100 * s['flower_contact_rate']:.1f}%"),
         ("crash rate", f"{100 * s['crash_rate']:.1f}%"),
-        ("target estimate error median (successes)", cm(s["target_estimate_error_median_m"])),
+        ("min end-effector clearance", cm(s["ee_clearance_min_m"])),
+        ("target estimate error median (all episodes)", cm(s["target_estimate_error_median_m"])
+         + (f", {s['target_estimate_missing']} without an estimate"
+            if s["target_estimate_missing"] and s["target_estimate_error_median_m"] is not None else "")),
         ("sim / wall seconds", f"{s['sim_seconds']:.1f} / {s['wall_seconds']:.1f} "
                                f"({s['sim_seconds'] / max(s['wall_seconds'], 1e-9):.1f}x real time)"),
     ]

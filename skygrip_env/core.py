@@ -115,6 +115,9 @@ class SkyGripEnv(gym.Env, EzPickle):
         self._view_renderer: Renderer | None = None
         self._prev_action = np.zeros(ACTION_DIM)
         self._episode: EpisodeStart | None = None
+        self._flowers: list[FlowerPose] = []
+        # (front-face centre, normal, radius) per flower head, for info["ee_clearance"].
+        self._head_fronts: list = [((0.0, 0.0, -100.0), (1.0, 0.0, 0.0), 0.0)] * self.num_flowers
         if obs_mode == "goal":
             # Only here: SB3 treats any env with compute_reward as goal-conditioned.
             self.compute_reward = self._compute_reward
@@ -183,7 +186,7 @@ class SkyGripEnv(gym.Env, EzPickle):
         for i in range(self.num_flowers):
             ids = {part: m.body(f"flower{i}_{part}").mocapid[0] for part in ("base", "stem", "head")}
             geoms = {name: m.geom(f"flower{i}_{name}").id
-                     for name in ("stem", "head_collision", "sepal", "disc")}
+                     for name in ("stem", "sepal", "disc")}
             geoms["petals"] = [m.geom(f"flower{i}_petal{k}").id for k in range(scene.NUM_PETALS)]
             self._flower_ids.append((ids, geoms))
         # Rotational inertia about the body origin with the arm at rest (for the rate loop).
@@ -221,8 +224,29 @@ class SkyGripEnv(gym.Env, EzPickle):
         raise NotImplementedError
 
     # ------------------------------------------------------------------ flowers
+    @property
+    def flowers(self) -> tuple[FlowerPose, ...]:
+        """Ground truth: this episode's flowers (flower 0 carries the task's target)."""
+        return tuple(self._flowers)
+
+    def place_flower(self, index: int, pose: FlowerPose) -> None:
+        """Scene control for tests and tools: move flower ``index`` to ``pose`` now.
+
+        The task's target is not moved with it. Call between steps.
+        """
+        if not 0 <= index < self.num_flowers:
+            raise ConfigError(f"index={index!r} is out of range; allowed: 0..{self.num_flowers - 1}")
+        check_range("head_radius", pose.head_radius, scene.HEAD_RADIUS_MIN, scene.HEAD_RADIUS_MAX)
+        check_range("disc_center z", pose.disc_center[2], scene.BASE_TOP + scene.HEAD_RADIUS_MAX,
+                    scene.HEAD_HEIGHT_MAX)
+        self._flowers[index] = pose
+        self._place_flower(index, pose)
+        mujoco.mj_kinematics(self.model, self.data)
+
     def _place_flower(self, i: int, pose: FlowerPose) -> None:
         """Move flower ``i``'s mocap bodies and shrink its geoms to ``pose``."""
+        front = np.asarray(pose.disc_center, dtype=float) + scene.DISC_FRONT * pose.normal
+        self._head_fronts[i] = (tuple(front.tolist()), tuple(pose.normal.tolist()), float(pose.head_radius))
         m, d = self.model, self.data
         ids, geoms = self._flower_ids[i]
         n = pose.normal
@@ -240,7 +264,6 @@ class SkyGripEnv(gym.Env, EzPickle):
         d.mocap_quat[ids["head"]] = quat
         m.geom_size[geoms["stem"], 1] = half
         r = pose.head_radius
-        m.geom_size[geoms["head_collision"], 0] = r
         m.geom_size[geoms["sepal"], 0] = 0.5 * r
         m.geom_size[geoms["disc"], 0] = scene.DISC_FRACTION * r
         sizes, positions = scene.petal_layout(r)
@@ -254,6 +277,7 @@ class SkyGripEnv(gym.Env, EzPickle):
         mujoco.mj_resetData(m, d)
         episode = self._sample_episode(self.np_random)
         self._episode = episode
+        self._flowers = list(episode.flowers)
         for i, pose in enumerate(episode.flowers):
             self._place_flower(i, pose)
         d.qpos[0:3] = episode.uav_pos
@@ -341,16 +365,13 @@ class SkyGripEnv(gym.Env, EzPickle):
         prev_action, self._prev_action = self._prev_action, a  # the observation shows this action
         obs = self._get_obs()
         info = self._get_info(contact, reason)
-        if info["is_success"]:
-            self._hold += self.control_dt
-        else:
-            self._hold = 0.0
-        # The hold completes on a success step only (hold_time=0 must not succeed at once).
-        just_succeeded = (info["is_success"] and not self._succeeded
-                          and self._hold >= self.hold_time - 1e-9)
-        self._succeeded |= just_succeeded
+        within = info["within_tolerance"]
+        self._hold = self._hold + self.control_dt if within else 0.0
+        # The hold completes on a step within tolerance (hold_time=0 succeeds on the first one).
+        just_succeeded = within and not self._succeeded and self._hold >= self.hold_time - 1e-9
+        self._succeeded = (self._succeeded or just_succeeded) and reason is None  # a failure undoes it
         info["hold_time"] = self._hold
-        info["success_held"] = self._succeeded
+        info["is_success"] = info["success_held"] = self._succeeded
         reward, terms = self._get_reward(info, a, prev_action, failed=reason is not None,
                                          just_succeeded=just_succeeded)
         info.update(terms)
@@ -510,9 +531,12 @@ class SkyGripEnv(gym.Env, EzPickle):
         ee = d.site_xpos[self._ee_site].copy()
         diff = ee - self._target_pos
         error = math.sqrt(diff.dot(diff))  # what np.linalg.norm computes, without its overhead
+        succeeded = getattr(self, "_succeeded", False)
         return {
-            "is_success": bool(error <= self.success_threshold and not flower_contact),
+            "is_success": succeeded,
+            "within_tolerance": bool(error <= self.success_threshold and not flower_contact),
             "ee_error": error,
+            "ee_clearance": self._ee_clearance(ee),
             "ee_pos": ee,
             "target_pos": self._target_pos.copy(),
             "target_normal": self._target_normal.copy(),
@@ -523,9 +547,38 @@ class SkyGripEnv(gym.Env, EzPickle):
             "termination_reason": reason,
             "time": self._time,
             "hold_time": getattr(self, "_hold", 0.0),
-            "success_held": getattr(self, "_succeeded", False),
+            "success_held": succeeded,
             "wind_velocity": self._wind.velocity.copy(),
         }
+
+    def ground_truth_info(self) -> dict[str, Any]:
+        """The ``info`` of the current state (errors, clearance, poses) without stepping.
+
+        For tests and tools that placed the robot or a flower themselves; contact is
+        only detected by :meth:`step`, so ``flower_contact`` reads False here.
+        """
+        mujoco.mj_kinematics(self.model, self.data)
+        return self._get_info(flower_contact=False, reason=None)
+
+    def _ee_clearance(self, ee: np.ndarray) -> float:
+        """Signed distance (m) from ``ee`` to the nearest flower head's front face.
+
+        Each head's front face is taken as a disc of the head's radius in the plane of
+        the seed disc's front face (``flower_head_fronts``). In front of or behind that
+        disc the distance is along the facing normal (negative: behind the front face,
+        i.e. inside or through the head); beside it, the distance to its rim.
+        Plain floats: a few microseconds per step for up to four flowers.
+        """
+        best = math.inf
+        x, y, z = float(ee[0]), float(ee[1]), float(ee[2])
+        for (fx, fy, fz), (nx, ny, nz), radius in self._head_fronts:
+            rx, ry, rz = x - fx, y - fy, z - fz
+            axial = rx * nx + ry * ny + rz * nz
+            lx, ly, lz = rx - axial * nx, ry - axial * ny, rz - axial * nz
+            beside = math.sqrt(lx * lx + ly * ly + lz * lz) - radius
+            clearance = axial if beside <= 0.0 else math.hypot(beside, axial)
+            best = min(best, clearance)
+        return best
 
     def _success_reward(self, just_succeeded: bool) -> float:
         if not just_succeeded:

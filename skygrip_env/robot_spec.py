@@ -49,6 +49,8 @@ LINK2_LENGTH = 0.12  # m
 LINK1_MASS = 0.095  # kg
 LINK2_MASS = 0.03  # kg (link + bracket + camera + plate)
 EE_OFFSET = np.array([0.16, 0.0, 0.0])  # m, tip -> end-effector site, tip frame
+# Phased-array plate (half sizes, tip frame): its front face is centred on the end-effector site.
+PLATE_HALF_SIZE = (0.004, 0.025, 0.025)  # m
 CAMERA_OFFSET = np.array([0.04, 0.0, 0.0])  # m, tip -> camera, looking along +x
 JOINT_RANGE = (-1.6, 1.6)  # rad, both joints
 JOINT_DAMPING = (0.37, 0.24)  # N m s / rad

@@ -7,9 +7,14 @@ pose, height and size can be randomized at reset without moving static geoms:
 
 * ``flower{i}_base`` - pedestal and pot (collides with the robot),
 * ``flower{i}_stem`` - the stem capsule (collides),
-* ``flower{i}_head`` - one invisible collision disc plus visual-only petals,
-  seed disc and sepals; its local +z is the facing normal and the site
-  ``flower{i}_pollination`` sits at the front centre of the seed disc.
+* ``flower{i}_head`` - the seed disc, the petal ring and the sepal; its local
+  +z is the facing normal and the site ``flower{i}_pollination`` sits at the
+  front centre of the seed disc.
+
+Every flower geom that is drawn is also its own collision geom (primitives
+only: box, cylinder, capsule, ellipsoid), so what looks like contact is
+contact: there is no separate, simplified collision shape to lag behind the
+drawn surface.
 
 Flower geoms are compiled at their largest size and only shrunk at reset, so
 the compile-time collision bounds (rbound, AABB, BVH) stay conservative.
@@ -30,17 +35,20 @@ from skygrip_env import robot_spec as spec
 
 ROBOT_GEOM_GROUP = 1
 FLOWER_GEOM_GROUP = 2
-HIDDEN_GEOM_GROUP = 3
 
 PEDESTAL_HALF_SIZE = (0.15, 0.15, 0.25)  # m
 POT_RADIUS, POT_HALF_HEIGHT = 0.11, 0.07  # m
 STEM_RADIUS = 0.012  # m
 STEM_TOP_BEHIND_DISC = 0.035  # m, the stem meets the head behind the seed disc
-HEAD_RADIUS_MAX = 0.15  # m (head diameter up to 0.30 m)
+HEAD_RADIUS_MIN, HEAD_RADIUS_MAX = 0.075, 0.15  # m (head diameter 0.15-0.30 m)
 DISC_FRACTION = 0.42  # seed disc radius / head radius
 DISC_FRONT = 0.006  # m, front face of the seed disc along the facing normal
 HEAD_HEIGHT_MAX = 1.9  # m, highest disc centre a flower can have
 NUM_PETALS = 18
+PETAL_HALF_THICKNESS = 0.003  # m
+PETAL_CENTER = -0.004  # m along the normal: petal fronts lie 7 mm behind the disc face
+SEPAL_HALF_THICKNESS = 0.012  # m
+SEPAL_CENTER = -0.02  # m along the normal
 BASE_TOP = 2 * PEDESTAL_HALF_SIZE[2] + 2 * POT_HALF_HEIGHT  # m, where the stem starts
 
 _FLOWER_CONTYPE, _FLOWER_CONAFFINITY = 4, 3
@@ -86,6 +94,11 @@ def _apply_robot_spec(robot: mjcf.RootElement) -> None:
     robot.find("geom", "link2").fromto = (0, 0, 0, 0, 0, -spec.LINK2_LENGTH)
     tip.pos = (0.0, 0.0, -spec.LINK2_LENGTH)
     robot.find("site", "ee").pos = spec.EE_OFFSET
+    # The end-effector site is the centre of the plate's emitting (front) face, so the
+    # site's clearance to a flower is the plate's.
+    plate = robot.find("geom", "plate")
+    plate.pos = spec.EE_OFFSET - np.array([spec.PLATE_HALF_SIZE[0], 0.0, 0.0])
+    plate.size = spec.PLATE_HALF_SIZE
     cam = robot.find("camera", "arm_camera")
     cam.pos = spec.CAMERA_OFFSET
     cam.fovy = spec.CAMERA_FOVY
@@ -103,7 +116,6 @@ def _apply_robot_spec(robot: mjcf.RootElement) -> None:
 def _add_flower(root: mjcf.RootElement, i: int) -> None:
     """Add flower ``i`` as three mocap bodies at their compile-time (largest) size."""
     flower = dict(contype=_FLOWER_CONTYPE, conaffinity=_FLOWER_CONAFFINITY, group=FLOWER_GEOM_GROUP)
-    visual = dict(contype=0, conaffinity=0, group=FLOWER_GEOM_GROUP)
     wb = root.worldbody
     base = wb.add("body", name=f"flower{i}_base", mocap=True, pos=(0, 0, -10 - i))
     base.add("geom", name=f"flower{i}_pedestal", type="box", size=PEDESTAL_HALF_SIZE,
@@ -115,30 +127,27 @@ def _add_flower(root: mjcf.RootElement, i: int) -> None:
     stem.add("geom", name=f"flower{i}_stem", type="capsule", size=(STEM_RADIUS, stem_half),
              material="stem", **flower)
     head = wb.add("body", name=f"flower{i}_head", mocap=True, pos=(0, 0, -10 - i))
-    # One thin collision disc stands for the whole head; the looks are visual-only.
-    head.add("geom", name=f"flower{i}_head_collision", type="cylinder",
-             size=(HEAD_RADIUS_MAX, 0.012), pos=(0, 0, -0.01), rgba=(0, 0, 0, 0),
-             contype=_FLOWER_CONTYPE, conaffinity=_FLOWER_CONAFFINITY, group=HIDDEN_GEOM_GROUP)
-    head.add("geom", name=f"flower{i}_sepal", type="cylinder", size=(0.5 * HEAD_RADIUS_MAX, 0.012),
-             pos=(0, 0, -0.02), material="sepal", **visual)
+    head.add("geom", name=f"flower{i}_sepal", type="cylinder",
+             size=(0.5 * HEAD_RADIUS_MAX, SEPAL_HALF_THICKNESS), pos=(0, 0, SEPAL_CENTER), material="sepal",
+             **flower)
     head.add("geom", name=f"flower{i}_disc", type="cylinder",
-             size=(DISC_FRACTION * HEAD_RADIUS_MAX, DISC_FRONT), pos=(0, 0, 0.0), material="disc", **visual)
+             size=(DISC_FRACTION * HEAD_RADIUS_MAX, DISC_FRONT), pos=(0, 0, 0.0), material="disc", **flower)
     for k in range(NUM_PETALS):
         angle = 2 * np.pi * k / NUM_PETALS
         head.add("geom", name=f"flower{i}_petal{k}", type="ellipsoid",
                  size=_petal_size(HEAD_RADIUS_MAX), pos=_petal_pos(HEAD_RADIUS_MAX, angle),
-                 euler=(0, 0, angle), material="petal", **visual)
+                 euler=(0, 0, angle), material="petal", **flower)
     head.add("site", name=f"flower{i}_pollination", pos=(0, 0, DISC_FRONT), size=(0.005,), group=4)
 
 
 def _petal_size(head_radius: float) -> tuple[float, float, float]:
     length = 0.5 * (1 - DISC_FRACTION) * head_radius
-    return (length * 1.05, 0.28 * length + 0.004, 0.003)
+    return (length * 1.05, 0.28 * length + 0.004, PETAL_HALF_THICKNESS)
 
 
 def _petal_pos(head_radius: float, angle: float) -> tuple[float, float, float]:
     r = head_radius * (DISC_FRACTION + 0.5 * (1 - DISC_FRACTION)) * 0.98
-    return (r * np.cos(angle), r * np.sin(angle), -0.004)
+    return (r * np.cos(angle), r * np.sin(angle), PETAL_CENTER)
 
 
 def petal_layout(head_radius: float) -> tuple[np.ndarray, np.ndarray]:

@@ -20,7 +20,7 @@ from skygrip_env.errors import SkyGripError
 FLOWER_REGION = (2.2, 2.0)
 #: The vehicle starts inside |x| <= START_REGION[0], |y| <= START_REGION[1] (m).
 START_REGION = (2.4, 2.25)
-HEAD_RADIUS_RANGE = (0.075, 0.15)  # m (head diameter 0.15-0.30 m)
+HEAD_RADIUS_RANGE = (scene.HEAD_RADIUS_MIN, scene.HEAD_RADIUS_MAX)  # m (head diameter 0.15-0.30 m)
 DISC_HEIGHT_RANGE = (0.9, 1.7)  # m
 HOVER_TARGET = np.array([0.0, 0.0, 1.3])  # m, fixed end-effector point of the Hover task
 HOVER_NORMAL = np.array([-1.0, 0.0, 0.0])
@@ -141,20 +141,37 @@ _COMMON_DOC = """
     ## Episode end
 
     Terminates on ``termination_reason`` ``"crash"`` (robot touches the room or
-    flips), ``"flower_contact"``, ``"out_of_room"`` (|x|, |y| > 3 m, z < 0 or
-    z > 3 m), ``"non_finite"`` (the physics diverged; the env stays usable after
-    ``reset()``) and, with ``terminate_on_success``, ``"success"`` once the
-    end-effector has stayed within ``success_threshold`` for ``hold_time``
-    seconds (``info["success_held"]``). Truncation by ``max_episode_steps``.
+    flips), ``"flower_contact"`` (any robot geom touches any drawn part of a
+    flower: every drawn flower geom is its own collision geom),
+    ``"out_of_room"`` (|x|, |y| > 3 m, z < 0 or z > 3 m), ``"non_finite"``
+    (the physics diverged; the env stays usable after ``reset()``) and, with
+    ``terminate_on_success``, ``"success"`` once the hold completes.
+    Truncation by ``max_episode_steps``.
+
+    ## Success (the 5 cm metric)
+
+    A step is within tolerance (``info["within_tolerance"]``) when the
+    end-effector is within ``success_threshold`` of the target and no flower is
+    touched. The episode succeeds when the end-effector stays within tolerance
+    for ``hold_time`` seconds in a row (leaving the ball restarts the hold);
+    ``info["is_success"]`` is True from that step on, unless the episode then
+    fails (contact, crash, leaving the room). At the last step it is the
+    episode's outcome, as stable-baselines3's ``EvalCallback`` and rl-zoo read
+    it: an episode truncated inside the ball before the hold completes has not
+    succeeded.
 
     ## Info
 
-    Every step: ``is_success`` (this step within ``success_threshold``, no
-    contact), ``ee_error`` (m), ``ee_pos``, ``target_pos``, ``target_normal``,
-    ``uav_pos``, ``uav_quat`` (wxyz), ``arm_q``, ``flower_contact``,
-    ``termination_reason`` (str or None), ``time`` (s), ``hold_time`` (s),
-    ``success_held`` and ``wind_velocity`` (world, m/s); after ``step`` the
-    ``reward_*`` terms too.
+    Every step: ``is_success`` (the episode has succeeded so far, see above),
+    ``within_tolerance`` (this step's test), ``ee_error`` (m, end-effector to
+    target), ``ee_clearance`` (m, signed distance from the end-effector to the
+    nearest flower head's front face: along the facing normal in front of or
+    behind the head, negative behind the front face; to the head's rim beside
+    it), ``ee_pos``, ``target_pos``, ``target_normal``, ``uav_pos``,
+    ``uav_quat`` (wxyz), ``arm_q``, ``flower_contact``, ``termination_reason``
+    (str or None), ``time`` (s), ``hold_time`` (s, time within tolerance so far),
+    ``success_held`` (the same as ``is_success``) and ``wind_velocity`` (world,
+    m/s); after ``step`` the ``reward_*`` terms too.
 
     ## Arguments
 
