@@ -1,10 +1,12 @@
 """Expert agent on every SkyGrip env: success table (5 cm metric) and control-step time.
 
-    python benchmarks/expert_eval.py [--episodes 200] [--envs SkyGrip-Align-v0 ...]
+    python benchmarks/expert_eval.py [--episodes 200] [--seed 100000] [--envs SkyGrip-Align-v0 ...]
         [--env-kwargs obs_mode=rgbd] [--json benchmarks/results/expert_eval.json]
 
-Episodes use seeds 0..N-1 with default env settings (wind on). The control-step
-time is the wall time of ``ExpertAgent.act`` (FSM + MPPI + IK), one core.
+Episodes use seeds seed..seed+N-1 (default: the report seeds from 100,000, which
+nobody tunes on) with default env settings (wind on). Success is the episode
+outcome (``info["is_success"]`` at the last step). The control-step time is the
+wall time of ``ExpertAgent.act`` (FSM + MPPI + IK), one process pinned to one core.
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ class _TimedAgent:
 
 
 def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feedback: bool = False,
-        perception: str = "classical", **overrides) -> dict:
+        perception: str = "classical", seed: int = 100_000, **overrides) -> dict:
     env = gym.make(env_id, **env_kwargs)
     u = env.unwrapped
     expert = ExpertAgent.for_env(env_id, u.obs_mode, u.action_mode, u.control_dt, u.image_size,
@@ -65,11 +67,11 @@ def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feed
     agent = _TimedAgent(expert)
     results = []
     start = time.perf_counter()
-    for seed in range(episodes):
-        result, _ = evaluate.run_episode(env, agent, seed)
+    for episode_seed in range(seed, seed + episodes):
+        result, _ = evaluate.run_episode(env, agent, episode_seed)
         results.append(result)
     wall = time.perf_counter() - start
-    summary = evaluate.summarize(env_id, "expert", 0, results, wall)
+    summary = evaluate.summarize(env_id, "expert", seed, results, wall)
     step_ms = 1e3 * np.array(agent.times)
     summary["control_step_ms_median"] = float(np.median(step_ms))
     summary["control_step_ms_p90"] = float(np.percentile(step_ms, 90))
@@ -82,6 +84,7 @@ def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feed
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--episodes", type=int, default=200)
+    p.add_argument("--seed", type=int, default=100_000, help="first seed (report seeds: 100000 up)")
     p.add_argument("--envs", nargs="*", default=list(skygrip_env.ENV_IDS))
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     p.add_argument("--solve-every", type=int, default=1, help="MPPI solves every N agent steps")
@@ -92,12 +95,13 @@ def main() -> None:
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     kwargs = evaluate.parse_env_kwargs(args.env_kwargs)
-    rows = [run(env_id, args.episodes, kwargs, args.solve_every, args.feedback, args.perception)
+    rows = [run(env_id, args.episodes, kwargs, args.solve_every, args.feedback, args.perception, args.seed)
             for env_id in args.envs]
-    print(f"MPPI solve every {args.solve_every} step(s), feedback={'on' if args.feedback else 'off'}, "
+    print(f"seeds {args.seed}..{args.seed + args.episodes - 1}, env kwargs {kwargs or 'default'}, "
+          f"MPPI solve every {args.solve_every} step(s), feedback={'on' if args.feedback else 'off'}, "
           f"perception={args.perception} (rgbd only)")
     header = ("env", "obs", "episodes", "success", "Wilson 95%", "final err med", "p90", "t_success med",
-              "contact", "crash", "target est err med", "step ms med", "step ms p90", "x real time")
+              "contact", "crash", "min clearance", "target est err med", "step ms med", "step ms p90", "x real time")
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for s in rows:
@@ -110,7 +114,7 @@ def main() -> None:
             f"{100 * s['success_rate']:.1f}%", f"{100 * lo:.1f}-{100 * hi:.1f}%",
             f"{100 * s['ee_error_final_median_m']:.2f} cm", f"{100 * s['ee_error_final_p90_m']:.2f} cm",
             "-" if tts is None else f"{tts:.2f} s", f"{100 * s['flower_contact_rate']:.1f}%",
-            f"{100 * s['crash_rate']:.1f}%", est, f"{s['control_step_ms_median']:.2f}",
+            f"{100 * s['crash_rate']:.1f}%", f"{100 * s['ee_clearance_min_m']:.2f} cm", est, f"{s['control_step_ms_median']:.2f}",
             f"{s['control_step_ms_p90']:.2f}", f"{s['sim_seconds'] / s['wall_seconds']:.1f}",
         ]
         print("| " + " | ".join(str(c) for c in cells) + " |")
