@@ -15,6 +15,13 @@ PyFlyt pins numpy<2, so it runs from its own venv (``benchmarks/.venv-pyflyt``,
 created with ``python3 -m venv`` + ``pip install PyFlyt`` when missing) as a
 subprocess (``_pyflyt_worker.py``) pinned to the same CPU, which prints JSON back.
 
+Rates differ between the two, so the table states them beside every figure (RTF
+compares simulated time, not steps): PyFlyt/QuadX-Hover-v4 steps pybullet at
+240 Hz physics, runs the QuadX's own rate controller at 120 Hz and the agent at
+40 Hz (6 physics steps per env step; PyFlyt 0.29/0.30 defaults: Aviary
+physics_hz=240, QuadX control_hz=120, QuadXHoverEnv agent_hz=40). The worker
+reads the rates from the env it runs, and they are checked against these.
+
     MUJOCO_GL=egl .venv/bin/python benchmarks/env_speed.py [--quick] [--no-pyflyt] [--json PATH]
 """
 
@@ -56,6 +63,16 @@ _RGBD_RENDER_RATIO = 1.3
 _PYFLYT_RTF_RATIO = 10.0
 
 _INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
+
+# PyFlyt/QuadX-Hover-v4 defaults (PyFlyt 0.29-0.30 source: core/aviary.py Aviary(physics_hz=240),
+# core/drones/quadx.py QuadX(control_hz=120), gym_envs/quadx_envs/quadx_hover_env.py agent_hz=40,
+# quadx_base_env.py env_step_ratio = 120 / agent_hz Aviary steps of physics_hz / control_hz each).
+PYFLYT_RATES = {
+    "env": "PyFlyt/QuadX-Hover-v4", "physics_hz": 240.0, "drone_control_hz": 120.0,
+    "agent_hz": 40.0, "physics_steps_per_env_step": 6,
+    "source": "PyFlyt 0.29/0.30 defaults (Aviary physics_hz=240, QuadX control_hz=120, "
+              "QuadXHoverEnv agent_hz=40)",
+}  # fmt: skip
 
 
 def _actions(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -184,8 +201,9 @@ def _met(ok: bool) -> str:
 
 def print_report(rows: list[dict], pyflyt: dict | None) -> list[dict]:
     peer_rtf = pyflyt["rtf"] if pyflyt else None
-    header = f"{'env':22s} {'mode':5s} {'steps/s':>9s} {'RTF':>8s} {'ms/step':>8s} " \
-             f"{'floor ms':>9s} {'vs floor':>8s} {'vs PyFlyt':>9s} {'RGBD/RGB render':>18s}"
+    header = f"{'env':22s} {'mode':5s} {'agent/physics Hz':>16s} {'steps/s':>9s} {'RTF':>8s} " \
+             f"{'ms/step':>8s} {'floor ms':>9s} {'vs floor':>8s} {'vs PyFlyt':>9s} " \
+             f"{'RGBD/RGB render':>18s}"
     print()
     print(header)
     print("-" * len(header))
@@ -193,13 +211,21 @@ def print_report(rows: list[dict], pyflyt: dict | None) -> list[dict]:
         vs_peer = f"{r['rtf'] / peer_rtf:8.1f}x" if peer_rtf else f"{'-':>9s}"
         render = (f"{r['render_rgbd_ms']:5.2f}/{r['render_rgb_ms']:5.2f}ms {r['render_ratio']:4.2f}x"
                   if "render_ratio" in r else "")
-        print(f"{r['env']:22s} {r['mode']:5s} {r['steps_per_s']:9.0f} {r['rtf']:8.1f} "
+        hz = f"{1 / r['control_dt']:g}/{1 / r['physics_dt']:g}"
+        print(f"{r['env']:22s} {r['mode']:5s} {hz:>16s} {r['steps_per_s']:9.0f} {r['rtf']:8.1f} "
               f"{r['ms_per_step']:8.3f} {r['floor_ms_per_step']:9.3f} {r['ratio_vs_floor']:7.2f}x "
               f"{vs_peer} {render:>18s}")
     if pyflyt:
-        print(f"{pyflyt['env']:22s} {'state':5s} {pyflyt['steps_per_s']:9.0f} {pyflyt['rtf']:8.1f} "
-              f"{pyflyt['ms_per_step']:8.3f} {'-':>9s} {'-':>8s} {'1.0x':>9s}   "
-              f"(agent {pyflyt['agent_hz']:g} Hz, physics {pyflyt['physics_hz']:g} Hz)")
+        hz = f"{pyflyt['agent_hz']:g}/{pyflyt['physics_hz']:g}"
+        print(f"{pyflyt['env']:22s} {'state':5s} {hz:>16s} {pyflyt['steps_per_s']:9.0f} "
+              f"{pyflyt['rtf']:8.1f} {pyflyt['ms_per_step']:8.3f} {'-':>9s} {'-':>8s} {'1.0x':>9s}")
+    else:
+        hz = f"{PYFLYT_RATES['agent_hz']:g}/{PYFLYT_RATES['physics_hz']:g}"
+        print(f"{PYFLYT_RATES['env']:22s} {'state':5s} {hz:>16s} {'(not run)':>9s}")
+    print(f"PyFlyt QuadX-Hover-v4: {PYFLYT_RATES['physics_hz']:g} Hz pybullet physics, "
+          f"{PYFLYT_RATES['drone_control_hz']:g} Hz QuadX rate controller, "
+          f"{PYFLYT_RATES['agent_hz']:g} Hz agent ({PYFLYT_RATES['physics_steps_per_env_step']} "
+          "physics steps per env step); SkyGrip rates per row above")
     targets = []
     state = [r for r in rows if r["mode"] == "state"]
     rgbd = [r for r in rows if r["mode"] == "rgbd"]
@@ -258,6 +284,10 @@ def main(argv: list[str] | None = None) -> int:
     pyflyt = None
     if not args.no_pyflyt:
         pyflyt = bench_pyflyt(state_steps, repeats, cpu)
+        for key in ("agent_hz", "physics_hz"):
+            if abs(pyflyt[key] - PYFLYT_RATES[key]) > 1e-9:
+                print(f"[pyflyt] WARNING: measured {key} {pyflyt[key]:g} != documented "
+                      f"{PYFLYT_RATES[key]:g}", flush=True)
     targets = print_report(rows, pyflyt)
     result = {
         "meta": {"mujoco": mujoco.__version__, "gymnasium": gym.__version__, "numpy": np.__version__,
@@ -265,7 +295,7 @@ def main(argv: list[str] | None = None) -> int:
                  "machine": platform.processor() or platform.machine(),
                  "cpu": cpu, "mujoco_gl": os.environ["MUJOCO_GL"], "quick": args.quick,
                  "time": time.strftime("%Y-%m-%dT%H:%M:%S")},
-        "skygrip": rows, "pyflyt": pyflyt, "targets": targets,
+        "skygrip": rows, "pyflyt": pyflyt, "pyflyt_rates": PYFLYT_RATES, "targets": targets,
     }
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -12,7 +12,8 @@ env's defaults) and scores each detector on single frames (no fusion):
 * 3D error of the localized pollination point and the facing-normal error
   (plane fit and its horizontal projection) by camera range bin;
 * latency: median time of ``detect`` and of ``detect`` + ``localize`` per frame
-  (torch on one thread for the learned detector).
+  (one process pinned to one CPU; OMP/MKL/OPENBLAS/NUMBA threads = 1 and
+  torch.set_num_threads(1) for the learned detector).
 
 Every detector is scored on the same frames; with several, a side-by-side
 table closes the report.
@@ -23,31 +24,35 @@ uniformly), within +-60 deg of the flower's facing direction in azimuth and
 the flower lands anywhere within ~80 % of the half field of view (sometimes
 cut by the border), random body roll +-0.3 rad and arm angles +-0.6 rad.
 
-    python benchmarks/perception.py [--frames 500] [--quick] [--json PATH] [--seed 0]
+    python benchmarks/perception.py [--frames 500] [--quick] [--json PATH] [--seed 0] [--cpu N]
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import math
 import os
-import platform
-import sys
-import time
-from pathlib import Path
 
+# Before numpy / OpenCV / torch are imported: one thread everywhere.
+for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
+    os.environ[_var] = "1"
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym
-import mujoco
-import numpy as np
+import argparse  # noqa: E402
+import json  # noqa: E402
+import math  # noqa: E402
+import platform  # noqa: E402
+import sys  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
 
-import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from agents.perception import DetectorUnavailableError, localize, make_detector, project
-from agents.perception.rig import flower_normal, place_camera, pollination_point
-from skygrip_env import robot_spec as spec
-from skygrip_env import scene
+import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+import skygrip_env  # noqa: F401, E402  (registers the SkyGrip-* ids)
+from skygrip_agents.perception import DetectorUnavailableError, localize, make_detector, project  # noqa: E402
+from skygrip_env import flower_normal, flower_pollination_point, place_camera  # noqa: E402
+from skygrip_env import robot_spec as spec  # noqa: E402
+from skygrip_env import scene  # noqa: E402
 
 _ENV_ID = "SkyGrip-Approach-v0"
 _RANGE_BINS = ((0.3, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 3.0))
@@ -91,7 +96,7 @@ class Scene:
     def flower(self, i: int) -> tuple[np.ndarray, np.ndarray, float]:
         """(pollination point, facing normal, disc radius) of flower ``i``."""
         radius = float(self.model.geom_size[self.discs[i], 0])
-        return pollination_point(self.raw, i), flower_normal(self.raw, i), radius
+        return flower_pollination_point(self.raw, i), flower_normal(self.raw, i), radius
 
     def clear_line(self, a: np.ndarray, b: np.ndarray) -> bool:
         """True if nothing but a flower head lies on the segment a -> b."""
@@ -372,19 +377,30 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--detectors", default="classical,learned",
                         help="comma-separated kinds; unavailable ones are reported and skipped")
     parser.add_argument("--json", default=str(Path(__file__).parent / "results" / "perception.json"))
+    parser.add_argument("--cpu", type=int, default=None, help="CPU to pin to (default: last allowed)")
     args = parser.parse_args(argv)
+    cpu = max(os.sched_getaffinity(0)) if args.cpu is None else args.cpu
+    os.sched_setaffinity(0, {cpu})  # one core, like the rest of the control loop
+    try:  # the learned detector's torch on one thread, set before any torch work
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:
+        torch = None
+    try:  # OpenCV's own thread pool
+        import cv2
+
+        cv2.setNumThreads(1)
+    except ImportError:
+        pass
     n_frames = 100 if args.quick else args.frames
     width, height = (int(x) for x in args.size.lower().split("x"))
     K = spec.camera_intrinsics(width, height)
 
     t0 = time.perf_counter()
     frames = render_frames(n_frames, args.seed, (width, height))
-    print(f"rendered {len(frames)} frames at {width}x{height} in {time.perf_counter() - t0:.1f} s")
-    try:  # the learned detector's latency is measured on one core, like the rest of the control loop
-        import torch
-        torch.set_num_threads(1)
-    except ImportError:
-        pass
+    print(f"rendered {len(frames)} frames at {width}x{height} in {time.perf_counter() - t0:.1f} s, "
+          f"pinned to CPU {cpu}, 1 thread")
     results, skipped = [], {}
     for kind in args.detectors.split(","):
         try:
@@ -401,7 +417,10 @@ def main(argv: list[str] | None = None) -> int:
     out = dict(
         benchmark="perception", env=_ENV_ID, frames=len(frames), seed=args.seed, image_size=[width, height],
         visible_threshold=_VISIBLE, range_bins_m=[list(b) for b in _RANGE_BINS],
-        python=sys.version.split()[0], platform=platform.platform(), results=results, skipped=skipped)
+        python=sys.version.split()[0], platform=platform.platform(), pinned_cpu=cpu,
+        affinity=sorted(os.sched_getaffinity(0)),
+        torch_threads=torch.get_num_threads() if torch is not None else None,
+        results=results, skipped=skipped)
     path = Path(args.json)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(out, indent=2))

@@ -95,10 +95,30 @@ def test_depth_noise_and_missing_pixels(env_id, make_env, place_vehicle):
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
-def test_default_depth_noise_is_small(env_id, make_env):
-    env = make_env(env_id, obs_mode="rgbd")
+def test_default_depth_noise_is_small(env_id, make_env, place_vehicle):
+    """The default depth noise has the documented size: N(0, depth_noise_std z^2), a few holes."""
+    env = make_env(env_id, obs_mode="rgbd")  # default noise and image size (160 x 120)
     env.reset(seed=0)
-    assert env.unwrapped.depth_noise_std > 0.0 and env.unwrapped.depth_missing_prob > 0.0
+    raw = env.unwrapped
+    std, missing_prob = raw.depth_noise_std, raw.depth_missing_prob
+    assert 0.0 < std <= 0.005 and 0.0 < missing_prob <= 0.05  # "small": millimetres at 1 m
+    _face_a_wall(env, place_vehicle, 0.2)
+    truth = raw.render_camera(noise=False)[1]  # the same state, no noise (and no RNG draw)
+    depth = raw.render_camera()[1]
+    assert truth.shape == depth.shape == (120, 160)
+    assert np.all(truth > 0.0)  # the wall fills the view, within the sensor range
+    # Missing pixels: about depth_missing_prob of them read 0 (4 binomial sigmas).
+    holes = depth == 0.0
+    sigma = math.sqrt(missing_prob * (1.0 - missing_prob) / holes.size)
+    assert abs(np.mean(holes) - missing_prob) < 4.0 * sigma + 1e-9
+    assert holes.any()
+    # The others are noisy: (depth - truth) / z^2 has std depth_noise_std (within 15%) and mean 0.
+    error = (depth[~holes].astype(np.float64) - truth[~holes]) / truth[~holes].astype(np.float64) ** 2
+    assert np.std(error) == pytest.approx(std, rel=0.15)
+    assert abs(np.mean(error)) < 0.1 * std
+    assert np.mean(depth[~holes] != truth[~holes]) > 0.99  # every valid pixel gets its own draw
+    # In metres, at this 0.6-0.7 m range: under 2 mm.
+    assert np.std(depth[~holes].astype(np.float64) - truth[~holes]) < 0.002
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import skygrip_env
-from agents import ExpertAgent, ExpertSettings
+from skygrip_agents import ExpertAgent, ExpertSettings
 from skygrip_env.errors import ConfigError
 
 
@@ -30,13 +30,25 @@ def _run(env_id: str, seed: int, **env_kwargs):
     return info, agent, states
 
 
+def _assert_succeeded(info, context=()):
+    """The episode ended because it succeeded: not on a crash, a contact or the time limit.
+
+    ``info["is_success"]`` is the episode's success (held within the threshold for
+    the hold time, no contact); ``termination_reason`` names why the env stopped it.
+    """
+    detail = (*context, info["termination_reason"], info["ee_error"])
+    assert info["termination_reason"] == "success", detail
+    assert info["is_success"], detail
+    assert not info["flower_contact"], detail
+    assert info["ee_error"] <= 0.05, detail
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("env_id", skygrip_env.ENV_IDS)
 @pytest.mark.parametrize("seed", [0, 1])
 def test_expert_succeeds_without_contact(env_id, seed):
     info, agent, states = _run(env_id, seed)
-    assert info["success_held"], (env_id, seed, info["termination_reason"], info["ee_error"])
-    assert not info["flower_contact"]
+    _assert_succeeded(info, (env_id, seed))
     assert info["ee_error"] < 0.03
     assert {"ALIGN", "HOLD"} <= states or {"ALIGN", "DONE"} <= states
     assert np.linalg.norm(agent.target_estimate - info["target_pos"]) < 1e-4  # state mode: observed
@@ -45,7 +57,7 @@ def test_expert_succeeds_without_contact(env_id, seed):
 @pytest.mark.slow
 def test_expert_goal_obs_mode_succeeds():
     info, agent, _ = _run("SkyGrip-Align-v0", 3, obs_mode="goal")
-    assert info["success_held"] and not info["flower_contact"]
+    _assert_succeeded(info)
 
 
 def test_expert_is_deterministic_for_a_seed():
@@ -88,7 +100,7 @@ def test_bad_settings_name_the_parameter():
 def test_expert_flies_from_the_camera_alone(env_id, seed):
     """obs_mode="rgbd": no target in the observation; perception finds and localizes it."""
     info, agent, states = _run(env_id, seed, obs_mode="rgbd")
-    assert info["success_held"] and not info["flower_contact"], (info["termination_reason"], info["ee_error"])
+    _assert_succeeded(info, (env_id, seed))
     assert np.linalg.norm(agent.target_estimate - info["target_pos"]) < 0.02
     if env_id == "SkyGrip-Approach-v0" and seed == 20:
         assert "SEARCH" in states  # this start has the flower out of view
@@ -121,7 +133,17 @@ def test_sb3_evaluate_policy_scores_the_expert():
 
     env = Monitor(gym.make("SkyGrip-Align-v0"))
     agent = ExpertAgent.for_env("SkyGrip-Align-v0")
-    rewards, lengths = evaluate_policy(agent, env, n_eval_episodes=2, return_episode_rewards=True)
-    assert len(rewards) == 2 and all(length < 400 for length in lengths)  # ends on success before truncation
+    final_infos = []
+
+    def record_episode_end(local_vars, _globals):
+        if local_vars["done"]:
+            final_infos.append(dict(local_vars["info"]))
+
+    rewards, lengths = evaluate_policy(agent, env, n_eval_episodes=2, return_episode_rewards=True,
+                                       callback=record_episode_end)
+    assert len(rewards) == 2 and len(final_infos) == 2
+    for info, length in zip(final_infos, lengths, strict=True):
+        _assert_succeeded(info)  # it ends on success: not on a crash, a contact or truncation
+        assert info["episode"]["l"] == length < 400
     with pytest.raises(ConfigError, match="batch of 2"):
         agent.predict(np.zeros((2, 32), dtype=np.float32))

@@ -12,8 +12,8 @@ import pytest
 import torch  # a test dependency (make test installs it): missing torch must fail, not skip
 
 import skygrip_env  # noqa: E402,F401  (registers the SkyGrip-* ids)
-from agents.perception import DetectorUnavailableError, Perception, localize, make_detector, project  # noqa: E402
-from agents.perception.learned import (  # noqa: E402
+from skygrip_agents.perception import DetectorUnavailableError, Perception, localize, make_detector, project  # noqa: E402
+from skygrip_agents.perception.learned import (  # noqa: E402
     INPUT_SIZE,
     NUM_OUTPUTS,
     PACKAGED_WEIGHTS,
@@ -22,7 +22,7 @@ from agents.perception.learned import (  # noqa: E402
     LearnedDetector,
     fold_batch_norm,
 )
-from agents.perception.rig import CameraRig  # noqa: E402
+from skygrip_env import CameraRig  # noqa: E402
 from skygrip_env import robot_spec as spec  # noqa: E402
 from skygrip_env.errors import ConfigError  # noqa: E402
 
@@ -82,9 +82,19 @@ def test_localizes_the_flower_through_the_pipeline(rig, detector):
     assert seen is not None
     assert np.linalg.norm(seen.position - p) < 0.02
     assert seen.normal_horizontal @ n > math.cos(math.radians(15))
+    # Through Perception: a track is confirmed on its second hit (TrackerSettings.min_hits = 2),
+    # so two frames from nearby viewpoints must give a target at the pollination point.
     perception = Perception(detector=detector)
-    target = perception.update(obs, 0.0)
-    assert perception.observations and (target is None or np.linalg.norm(target.position - p) < 0.02)
+    assert perception.update(obs, 0.0) is None and len(perception.observations) == 1  # tentative
+    obs2, p2, _ = rig.view_flower(1, 0.55, 0.45, 0.15, (0.25, -0.15), (0.1, -0.05))
+    np.testing.assert_array_equal(p2, p)  # the same seed: the same flower
+    target = perception.update(obs2, 0.02)
+    assert len(perception.observations) == 1
+    assert target is not None, "two detections of one flower must confirm a target"
+    assert target.hits == 2 and target.time_since_seen == 0.0
+    assert np.linalg.norm(target.position - p) < 0.02
+    assert target.normal @ n > math.cos(math.radians(15))
+    assert np.linalg.norm(perception.target_estimate - p) < 0.02
 
 
 def test_nothing_on_walls_and_yellow_distractors(rig, detector):

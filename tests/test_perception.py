@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from agents.perception import (
+from skygrip_agents.perception import (
     ClassicalDetector,
     ClassicalDetectorSettings,
     DetectorUnavailableError,
@@ -28,8 +28,8 @@ from agents.perception import (
     project,
     robust_depth,
 )
-from agents.perception.detection import Detection
-from agents.perception.rig import CameraRig
+from skygrip_agents.perception.detection import Detection
+from skygrip_env import CameraRig
 from skygrip_env import robot_spec as spec
 from skygrip_env.errors import ConfigError
 
@@ -109,14 +109,24 @@ def test_detector_settings_are_validated():
         ClassicalDetector().detect(np.zeros((12, 16), np.float32))
 
 
-def test_make_detector_kinds():
+def test_make_detector_kinds(rig):
     assert isinstance(make_detector("classical"), ClassicalDetector)
     with pytest.raises(ConfigError, match="choose one of"):
         make_detector("yolo")
-    try:
-        make_detector("learned")
-    except DetectorUnavailableError as exc:
-        assert "learned" in str(exc)
+    # The learned detector ships with the package (weights in agents/perception/weights/, torch a
+    # test dependency): it must build, not raise DetectorUnavailableError, and must find the flower.
+    from skygrip_agents.perception.learned import PACKAGED_WEIGHTS, LearnedDetector
+
+    assert PACKAGED_WEIGHTS.is_file(), PACKAGED_WEIGHTS
+    learned = make_detector("learned")
+    assert isinstance(learned, LearnedDetector)
+    obs, p, _ = rig.view_flower(0, 0.35, 0.0, 0.0, (0.0, 0.0), (0.0, 0.0))
+    u, v, _ = project(p, obs["state"], _K)
+    assert any(math.hypot(d.u - u, d.v - v) <= 3.0 for d in learned.detect(obs["rgb"]))
+    assert isinstance(Perception(detector="learned").detector, LearnedDetector)
+    # A missing weights file is reported as the detector being unavailable.
+    with pytest.raises(DetectorUnavailableError, match="weights"):
+        make_detector("learned", weights="/nonexistent/center_net.pt")
 
 
 # ------------------------------------------------------------------ localization

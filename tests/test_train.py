@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import math
+
+import gymnasium as gym
+import numpy as np
 import pytest
 import yaml
 
@@ -17,21 +21,101 @@ def test_hyperparams_merge_default_and_env_section():
         "net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -1.0}
 
 
+ENV = "SkyGrip-Hover-v0"
+TINY = ["--algo", "ppo", "--env", ENV, "--timesteps", "512", "--n-envs", "2", "--eval-freq", "256",
+        "--eval-episodes", "1"]
+# The summary JSON contract of evaluate.py (see tests/test_evaluate.py and the README).
+SUMMARY_KEYS = {"env", "agent", "episodes", "seed", "success_rate", "success_ci95", "ee_error_final_median_m",
+                "ee_error_final_p90_m", "time_to_success_median_s", "flower_contact_rate", "crash_rate",
+                "sim_seconds", "wall_seconds", "per_episode"}
+EPISODE_KEYS = {"seed", "success", "ee_error_final_m", "time_to_success_s", "termination_reason",
+                "flower_contact", "crash", "sim_seconds"}
+
+
+def _parameters(path):
+    from stable_baselines3 import PPO
+
+    return {k: v.clone() for k, v in PPO.load(path, device="cpu").policy.state_dict().items()}
+
+
+def _same_parameters(a, b) -> bool:
+    import torch
+
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def _load_pickle(path):
+    import pickle
+
+    with open(path, "rb") as f:
+        return pickle.load(f)
+
+
 @pytest.mark.slow
 def test_ppo_run_folder_and_evaluation(tmp_path):
-    run = train.main(["--algo", "ppo", "--env", "SkyGrip-Hover-v0", "--timesteps", "512", "--n-envs", "2",
-                      "--eval-freq", "256", "--eval-episodes", "1", "--out", str(tmp_path)])
-    assert run == tmp_path / "ppo" / "SkyGrip-Hover-v0_1"
-    for name in ("model.zip", "best_model.zip", "vecnormalize.pkl", "vecnormalize_final.pkl", "config.yml",
-                 "args.yml"):
+    """A tiny PPO budget runs end to end; evaluate.py scores the saved model; a seed repeats a run."""
+    from stable_baselines3 import PPO
+
+    run = train.main([*TINY, "--seed", "3", "--out", str(tmp_path)])
+    assert run == tmp_path / "ppo" / f"{ENV}_1"
+    for name in ("model.zip", "best_model.zip", "evaluations.npz", "vecnormalize.pkl",
+                 "vecnormalize_final.pkl", "config.yml", "args.yml"):
         assert (run / name).is_file(), name
-    assert yaml.safe_load((run / "config.yml").read_text())["total_timesteps"] == 512
-    agent = evaluate.SB3Agent(str(run / "best_model.zip"))  # algorithm read from args.yml
-    assert type(agent.model).__name__ == "PPO" and agent._normalize is not None
-    summary = evaluate.main(["--env", "SkyGrip-Hover-v0", "--agent", f"sb3:ppo:{run / 'best_model.zip'}",
-                             "--episodes", "1", "--no-progress"])
-    # 512 steps of PPO cannot hold the end-effector within 5 cm for 2 s.
-    assert summary["episodes"] == 1 and summary["success_rate"] == 0.0
+    # config.yml: the shipped hyperparameters (default + env section) with the command line's overrides.
+    expected = train.load_hyperparams("ppo", ENV)
+    expected.update(total_timesteps=512, n_envs=2)
+    assert yaml.safe_load((run / "config.yml").read_text()) == expected
+    args = yaml.safe_load((run / "args.yml").read_text())
+    assert (args["algo"], args["env"], args["seed"]) == ("ppo", ENV, 3)
+    assert (args["timesteps"], args["n_envs"]) == (512, 2)
+    # evaluations.npz: one evaluation every 256 env steps, one episode each.
+    evaluations = np.load(run / "evaluations.npz")
+    np.testing.assert_array_equal(evaluations["timesteps"], [256, 512])
+    assert evaluations["results"].shape == (2, 1) and np.all(evaluations["ep_lengths"] >= 1)
+    # The saved models load, were trained for the whole budget and act in the env's spaces.
+    env = gym.make(ENV)
+    final = PPO.load(run / "model.zip", device="cpu")
+    assert final.num_timesteps == 512
+    assert final.observation_space == env.observation_space and final.action_space == env.action_space
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.contains(final.predict(obs, deterministic=True)[0].astype(np.float32))
+    env.close()
+    # Normalization statistics: from the training env (512 steps of it), each paired with its model.
+    stats = _load_pickle(run / "vecnormalize_final.pkl")
+    assert stats.obs_rms.mean.shape == final.observation_space.shape and stats.obs_rms.count >= 512
+    agent = evaluate.SB3Agent(str(run / "model.zip"))  # algorithm read from args.yml
+    assert type(agent.model).__name__ == "PPO"
+    np.testing.assert_array_equal(agent._normalize.obs_rms.mean, stats.obs_rms.mean)
+    best_stats = _load_pickle(run / "vecnormalize.pkl")
+    np.testing.assert_array_equal(evaluate.SB3Agent(str(run / "best_model.zip"))._normalize.obs_rms.mean,
+                                  best_stats.obs_rms.mean)
+    # evaluate.py scores the saved model with the documented summary.
+    summary = evaluate.main(["--env", ENV, "--agent", f"sb3:{run / 'best_model.zip'}", "--episodes", "1",
+                             "--no-progress"])
+    assert SUMMARY_KEYS <= summary.keys()
+    assert summary["env"] == ENV and summary["episodes"] == 1 and summary["seed"] == 0
+    (episode,) = summary["per_episode"]
+    assert EPISODE_KEYS <= episode.keys() and episode["seed"] == 0
+    assert summary["success_rate"] == float(episode["success"])
+    lo, hi = summary["success_ci95"]
+    assert 0.0 <= lo <= summary["success_rate"] <= hi <= 1.0
+    assert summary["sim_seconds"] == pytest.approx(episode["sim_seconds"]) and episode["sim_seconds"] > 0.0
+    assert math.isfinite(episode["ee_error_final_m"])
+
+    # Seeded: the same command again (next run folder) trains the same weights and scores the same;
+    # another seed trains other weights.
+    again = train.main([*TINY, "--seed", "3", "--out", str(tmp_path)])
+    assert again == tmp_path / "ppo" / f"{ENV}_2"
+    assert _same_parameters(_parameters(run / "model.zip"), _parameters(again / "model.zip"))
+    assert _same_parameters(_parameters(run / "best_model.zip"), _parameters(again / "best_model.zip"))
+    np.testing.assert_array_equal(np.load(again / "evaluations.npz")["results"], evaluations["results"])
+    np.testing.assert_array_equal(_load_pickle(again / "vecnormalize_final.pkl").obs_rms.mean,
+                                  stats.obs_rms.mean)
+    repeat = evaluate.main(["--env", ENV, "--agent", f"sb3:{again / 'best_model.zip'}", "--episodes", "1",
+                            "--no-progress"])
+    assert repeat["per_episode"][0]["ee_error_final_m"] == episode["ee_error_final_m"]
+    other = train.main([*TINY, "--seed", "4", "--out", str(tmp_path)])
+    assert not _same_parameters(_parameters(run / "model.zip"), _parameters(other / "model.zip"))
 
 
 @pytest.mark.slow
