@@ -111,7 +111,7 @@ def make_agent(name: str, env: gym.Env):
     if name == "zero":
         return ZeroAgent(env.action_space)
     if name == "expert":
-        from agents import ExpertAgent
+        from skygrip_agents import ExpertAgent
 
         unwrapped = env.unwrapped
         return ExpertAgent.for_env(env.spec.id if env.spec else "", unwrapped.obs_mode, unwrapped.action_mode,

@@ -3,6 +3,6 @@
 Depends on :mod:`skygrip_env`'s public API only.
 """
 
-from agents.expert import ExpertAgent, ExpertSettings
+from skygrip_agents.expert import ExpertAgent, ExpertSettings
 
 __all__ = ["ExpertAgent", "ExpertSettings"]

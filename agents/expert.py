@@ -2,7 +2,7 @@
 
 It sees only the observation. In ``obs_mode="state"`` / ``"goal"`` the target
 and the flower's facing normal are in it; in ``obs_mode="rgbd"`` they come from
-:mod:`agents.perception` (detection, depth association, fusion over time).
+:mod:`skygrip_agents.perception` (detection, depth association, fusion over time).
 
 Per control step:
 
@@ -25,10 +25,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents.fsm import FSMConfig, FSMInputs, MissionFSM, Mode
-from agents.ik import arm_correction
-from agents.mppi import MPPI, MPPISettings
-from agents.quad_model import QuadModel
+from skygrip_agents.fsm import FSMConfig, FSMInputs, MissionFSM, Mode
+from skygrip_agents.ik import arm_correction
+from skygrip_agents.mppi import MPPI, MPPISettings
+from skygrip_agents.quad_model import QuadModel
 from skygrip_env import robot_spec as spec
 from skygrip_env.errors import ConfigError, check_range
 from skygrip_env.tasks import HOVER_NORMAL, HOVER_TARGET, facing_yaw, standoff_uav_pos
@@ -133,7 +133,7 @@ class ExpertAgent:
         self._fsm = MissionFSM(self.settings.fsm)
         self._perception = None
         if obs_mode == "rgbd":
-            from agents.perception import Perception
+            from skygrip_agents.perception import Perception
 
             self._perception = Perception(detector=self.settings.perception, image_size=image_size)
         self.reset()

@@ -1,7 +1,7 @@
 """MPPI for the UAV on its internal model, with optional Feedback-MPPI gains.
 
 The planner samples ``num_samples`` control sequences of ``horizon`` steps
-around a warm-started plan, rolls them out on :mod:`agents.quad_model`, and
+around a warm-started plan, rolls them out on :mod:`skygrip_agents.quad_model`, and
 returns the cost-weighted average of their first controls (Williams et al.,
 "Information-theoretic MPC"). Controls are the env's rates-mode action
 ``a[0:4]``, so the output can be sent as it is.
@@ -25,9 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from agents import feedback as fb
-from agents import mppi_kernels as kern
-from agents.quad_model import CONTROL_DIM, HOVER_ACTION, STATE_DIM, model_params
+from skygrip_agents import feedback as fb
+from skygrip_agents import mppi_kernels as kern
+from skygrip_agents.quad_model import CONTROL_DIM, HOVER_ACTION, STATE_DIM, model_params
 from skygrip_env import robot_spec as spec
 from skygrip_env.errors import ConfigError
 
@@ -72,7 +72,7 @@ class MPPICost:
             _check(f"cost.{f.name}", float(getattr(self, f.name)), 0.0, 1e6)
 
     def as_array(self) -> np.ndarray:
-        """Weights packed in the layout of :mod:`agents.mppi_kernels` (``W_*``)."""
+        """Weights packed in the layout of :mod:`skygrip_agents.mppi_kernels` (``W_*``)."""
         w = np.zeros(kern.WEIGHTS_SIZE)
         w[kern.W_POS], w[kern.W_VEL], w[kern.W_TILT] = self.position, self.velocity, self.tilt
         w[kern.W_YAW], w[kern.W_RATE], w[kern.W_THRUST] = self.yaw, self.body_rate, self.thrust
@@ -205,7 +205,7 @@ class MPPI:
     @property
     def feedback_gain(self) -> np.ndarray | None:
         """K = du*/dx0 (4, 13) of the last solve on the error state of
-        :mod:`agents.feedback`, or None when ``settings.feedback`` is off."""
+        :mod:`skygrip_agents.feedback`, or None when ``settings.feedback`` is off."""
         return None if self._gain is None else self._gain.copy()
 
     @property

@@ -11,7 +11,7 @@ State ``x`` (14,), world frame z up, SI units::
 Control ``u`` (4,) is the env's rates-mode action ``a[0:4]`` in [-1, 1]:
 collective thrust ``MAX_COLLECTIVE_THRUST (u0 + 1) / 2`` (N, body +z) and
 body-rate setpoints ``u[1:4] * MAX_BODY_RATES`` (rad/s). The equations and the
-numba code are in :mod:`agents.mppi_kernels`; this module packs the parameters
+numba code are in :mod:`skygrip_agents.mppi_kernels`; this module packs the parameters
 and wraps one step as a plant for tests and benchmarks.
 """
 
@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from agents import mppi_kernels as kern
+from skygrip_agents import mppi_kernels as kern
 from skygrip_env import robot_spec as spec
 
 STATE_DIM = kern.STATE_DIM

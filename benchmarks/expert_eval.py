@@ -28,8 +28,8 @@ import numpy as np  # noqa: E402
 
 import evaluate  # noqa: E402
 import skygrip_env  # noqa: E402
-from agents import ExpertAgent  # noqa: E402
-from agents.mppi import MPPISettings  # noqa: E402
+from skygrip_agents import ExpertAgent  # noqa: E402
+from skygrip_agents.mppi import MPPISettings  # noqa: E402
 
 
 class _TimedAgent:

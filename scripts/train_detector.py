@@ -1,4 +1,4 @@
-"""Train the learned seed-disc detector (:mod:`agents.perception.learned`) on synthetic SkyGrip frames.
+"""Train the learned seed-disc detector (:mod:`skygrip_agents.perception.learned`) on synthetic SkyGrip frames.
 
 Dataset: arm-camera RGB frames (160 x 120) of a private ``SkyGrip-Approach-v0``
 model with four flowers and eight extra distractor bodies (yellow boxes and
@@ -55,8 +55,8 @@ import torch
 from torch import nn
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
-from agents.perception.rig import place_camera
+from skygrip_agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
+from skygrip_env import place_camera
 from skygrip_env import robot_spec as spec
 from skygrip_env import scene
 from skygrip_env.episode import FlowerPose
@@ -431,7 +431,7 @@ def evaluate(net: nn.Module, images: np.ndarray, positives: list[list[tuple]], i
     A detection matches a positive within max(3 px, its radius); one that matches no
     positive but lies on an ignored (partly visible) disc counts as ``on_ignored``, not as fp.
     """
-    from agents.perception.learned import decode
+    from skygrip_agents.perception.learned import decode
 
     tp = fp = fn = on_ignored = 0
     centre_err, radius_err = [], []

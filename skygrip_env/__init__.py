@@ -1,9 +1,16 @@
 """SkyGrip: MuJoCo aerial-manipulation environments for contactless pollination.
 
-Importing this package registers the Gymnasium ids ``SkyGrip-Hover-v0``,
-``SkyGrip-Approach-v0`` and ``SkyGrip-Align-v0``. An installed SkyGrip also
-registers them when Gymnasium is imported (see ``skygrip_env._autoregister``),
-so ``gym.make("SkyGrip-Align-v0")`` works without importing this package.
+Importing this package registers the Gymnasium ids (``ENV_IDS``)::
+
+    import gymnasium as gym
+    import skygrip_env
+
+    gym.register_envs(skygrip_env)
+    env = gym.make("SkyGrip-Align-v0")        # or gym.make("skygrip_env:SkyGrip-Align-v0")
+
+The names in ``__all__`` are the public API; everything else (the submodules'
+internals, underscored names) may change without notice. ``robot_spec`` holds
+the robot's figures and ``scene`` the farm's (flower sizes, collision groups).
 """
 
 from __future__ import annotations
@@ -14,10 +21,34 @@ import os
 # unless the user picked a backend.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from skygrip_env.errors import ActionError, ConfigError, SkyGripError
+from skygrip_env import robot_spec, scene
+from skygrip_env.core import ACTION_MODES, OBS_MODES, SkyGripEnv
+from skygrip_env.episode import EpisodeStart, FlowerPose
+from skygrip_env.errors import ActionError, ConfigError, SkyGripError, check_bool, check_choice, check_int, \
+    check_range
+from skygrip_env.geometry import facing_yaw, pollination_point, quat_to_mat, standoff_uav_pos, yaw_of_quat, \
+    yaw_quat
+from skygrip_env.ground_truth import CameraRig, flower_normal, flower_pollination_point, place_camera
 from skygrip_env.registration import ENV_IDS, register_envs
+from skygrip_env.spaces import ACTION_DIM, StateLayout, state_layout
+from skygrip_env.tasks import HOVER_NORMAL, HOVER_TARGET, AlignEnv, ApproachEnv, HoverEnv
 
 __version__ = "0.1.0"
-__all__ = ["ENV_IDS", "ActionError", "ConfigError", "SkyGripError", "register_envs", "__version__"]
+__all__ = [
+    # ids and envs
+    "ENV_IDS", "register_envs", "SkyGripEnv", "HoverEnv", "ApproachEnv", "AlignEnv",
+    "OBS_MODES", "ACTION_MODES", "HOVER_TARGET", "HOVER_NORMAL",
+    # errors and the validators every part uses
+    "SkyGripError", "ConfigError", "ActionError", "check_range", "check_choice", "check_int", "check_bool",
+    # figures of the robot and the farm
+    "robot_spec", "scene",
+    # observation layout
+    "ACTION_DIM", "StateLayout", "state_layout",
+    # geometry
+    "quat_to_mat", "yaw_of_quat", "yaw_quat", "facing_yaw", "standoff_uav_pos", "pollination_point",
+    # ground truth and scene control (tools and tests; agents see observations only)
+    "FlowerPose", "EpisodeStart", "CameraRig", "place_camera", "flower_pollination_point", "flower_normal",
+    "__version__",
+]
 
 register_envs()

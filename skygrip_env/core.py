@@ -551,6 +551,36 @@ class SkyGripEnv(gym.Env, EzPickle):
             "wind_velocity": self._wind.velocity.copy(),
         }
 
+    def observe(self):
+        """The observation of the current state, as :meth:`step` would return it.
+
+        For tools that placed the camera or the vehicle themselves; in rgbd mode it
+        renders (and draws depth noise from the env's RNG).
+        """
+        return self._get_obs()
+
+    def place_vehicle(self, pos, quat=(1.0, 0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0), rate=(0.0, 0.0, 0.0),
+                      arm_q=(0.0, 0.0), rotor_thrust: float = spec.HOVER_THRUST / 4) -> None:
+        """Scene control for tests and tools: teleport the vehicle now.
+
+        World position (m), orientation (wxyz, normalized here), world velocity (m/s),
+        body rates (rad/s) and arm joints at rest at ``arm_q`` (rad, servo targets
+        too); every rotor spun to ``rotor_thrust`` (N, motor lag state included).
+        Call between steps; the episode's clock and hold are not touched.
+        """
+        m, d = self.model, self.data
+        quat = np.asarray(quat, dtype=float)
+        d.qpos[0:3] = pos
+        d.qpos[3:7] = quat / np.linalg.norm(quat)
+        d.qvel[:] = 0.0
+        d.qvel[0:3] = vel
+        d.qvel[3:6] = rate
+        d.qpos[self._arm_qadr] = arm_q
+        d.ctrl[self._servo_ids] = arm_q
+        d.ctrl[self._rotor_ids] = rotor_thrust
+        d.act[m.actuator_actadr[self._rotor_ids]] = rotor_thrust
+        mujoco.mj_forward(m, d)
+
     def ground_truth_info(self) -> dict[str, Any]:
         """The ``info`` of the current state (errors, clearance, poses) without stepping.
 

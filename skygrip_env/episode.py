@@ -33,16 +33,3 @@ class EpisodeStart:
     uav_vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
     uav_rate: np.ndarray = field(default_factory=lambda: np.zeros(3))
     arm_q: np.ndarray = field(default_factory=lambda: np.zeros(2))
-
-
-def yaw_quat(yaw: float, roll: float = 0.0, pitch: float = 0.0) -> np.ndarray:
-    """Quaternion wxyz of the Z-Y-X (yaw, pitch, roll) Euler angles, rad."""
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    return np.array([
-        cr * cp * cy + sr * sp * sy,
-        sr * cp * cy - cr * sp * sy,
-        cr * sp * cy + sr * cp * sy,
-        cr * cp * sy - sr * sp * cy,
-    ])

@@ -34,3 +34,23 @@ def check_choice(name: str, value: object, choices: Iterable[object]) -> object:
     if value not in choices:
         raise ConfigError(f"{name}={value!r} is not allowed; choose one of {list(choices)}")
     return value
+
+
+def check_int(name: str, value: object, low: int, high: int) -> int:
+    """Return ``value`` as int if it is an integer (not a bool) in ``[low, high]``, else raise ConfigError."""
+    import numbers
+
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ConfigError(f"{name}={value!r} must be an integer in [{low}, {high}]")
+    if not low <= int(value) <= high:
+        raise ConfigError(f"{name}={value!r} is out of range; allowed: integers in [{low}, {high}]")
+    return int(value)
+
+
+def check_bool(name: str, value: object) -> bool:
+    """Return ``value`` if it is True or False (numpy bools too), else raise ConfigError."""
+    import numpy as np
+
+    if not isinstance(value, (bool, np.bool_)):
+        raise ConfigError(f"{name}={value!r} must be True or False")
+    return bool(value)

@@ -1,13 +1,17 @@
-"""Ground-truth camera rig: put the arm camera anywhere in a SkyGrip env and read the flowers' truth.
+"""Ground truth and scene control for tools: put the arm camera anywhere, read the flowers' truth.
 
-Used by the perception benchmark, the detector's dataset generator and the
-perception tests, which all render the arm camera from chosen viewpoints
-instead of flying there.
+Env tooling, not an agent: agents see only observations. Used by the
+perception benchmark, the detector's dataset generator and the tests, which
+render the arm camera from chosen viewpoints instead of flying there. (The env
+itself offers :meth:`~skygrip_env.SkyGripEnv.place_flower`,
+:meth:`~skygrip_env.SkyGripEnv.place_vehicle`,
+:meth:`~skygrip_env.SkyGripEnv.ground_truth_info` and
+:meth:`~skygrip_env.SkyGripEnv.observe`.)
 
 * :func:`place_camera` sets the UAV's free joint and the arm joints so that the
   arm camera sits at a world point looking along a world direction (zero
   velocities, ``mj_forward`` run);
-* :func:`pollination_point` and :func:`flower_normal` read flower ``i``'s
+* :func:`flower_pollination_point` and :func:`flower_normal` read flower ``i``'s
   ground truth from the env's current ``MjData``;
 * :class:`CameraRig` wraps an ``obs_mode="rgbd"`` env with these (tests).
 
@@ -25,7 +29,7 @@ import mujoco
 import numpy as np
 
 from skygrip_env import robot_spec as spec
-from skygrip_env.episode import yaw_quat
+from skygrip_env.geometry import yaw_quat
 
 ARM_JOINTS = ("quadrotor/arm_joint1", "quadrotor/arm_joint2")
 ARM_CAMERA = "quadrotor/arm_camera"
@@ -63,7 +67,7 @@ def place_camera(env, cam_pos_world: np.ndarray, look_dir_world: np.ndarray, rol
     mujoco.mj_forward(model, data)
 
 
-def pollination_point(env, i: int) -> np.ndarray:
+def flower_pollination_point(env, i: int) -> np.ndarray:
     """World position (3,) of flower ``i``'s pollination site (front centre of its seed disc); a copy."""
     return env.data.site_xpos[env.model.site(f"flower{i}_pollination").id].copy()
 
@@ -88,13 +92,13 @@ class CameraRig:
 
     def flower(self, i: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """(pollination point, facing normal) of flower ``i``."""
-        return pollination_point(self.raw, i), flower_normal(self.raw, i)
+        return flower_pollination_point(self.raw, i), flower_normal(self.raw, i)
 
     def look(self, cam: np.ndarray, target: np.ndarray, roll: float = 0.0,
              q: Sequence[float] = (0.0, 0.0)) -> dict:
         """Camera at ``cam`` looking at ``target`` (body roll ``roll``, arm ``q``); returns the rgbd obs."""
         place_camera(self.raw, cam, target - cam, roll, q)
-        return self.raw._get_obs()
+        return self.raw.observe()
 
     def view_flower(self, seed: int, distance: float, azimuth: float, roll: float, q,
                     off: tuple[float, float] = (0.0, 0.0)) -> tuple[dict, np.ndarray, np.ndarray]:

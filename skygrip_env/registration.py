@@ -1,10 +1,26 @@
-"""Gymnasium registration of the SkyGrip ids (string entry points: lazy imports)."""
+"""Gymnasium registration of the SkyGrip ids (string entry points: lazy imports).
+
+Importing :mod:`skygrip_env` calls :func:`register_envs`, as ale-py, minigrid and
+highway-env do, so both of these work::
+
+    import gymnasium as gym
+    import skygrip_env
+    gym.register_envs(skygrip_env)           # a no-op that tells linters the import is used
+    env = gym.make("SkyGrip-Align-v0")
+
+    env = gym.make("skygrip_env:SkyGrip-Align-v0")   # Gymnasium imports skygrip_env first
+
+and rl-zoo's ``--gym-packages skygrip_env`` imports it the same way.
+"""
 
 from __future__ import annotations
 
-from _skygrip_autoregister import _ENV_SPECS as ENV_SPECS
-from _skygrip_autoregister import _register
-
+#: id -> (entry point, max_episode_steps at 50 Hz).
+ENV_SPECS: dict[str, tuple[str, int]] = {
+    "SkyGrip-Hover-v0": ("skygrip_env.tasks:HoverEnv", 500),
+    "SkyGrip-Approach-v0": ("skygrip_env.tasks:ApproachEnv", 1000),
+    "SkyGrip-Align-v0": ("skygrip_env.tasks:AlignEnv", 400),
+}
 ENV_IDS = tuple(ENV_SPECS)
 
 
@@ -12,4 +28,6 @@ def register_envs() -> None:
     """Register every SkyGrip id with Gymnasium (idempotent)."""
     import gymnasium
 
-    _register(gymnasium)
+    for env_id, (entry_point, steps) in ENV_SPECS.items():
+        if env_id not in gymnasium.registry:
+            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps)

@@ -21,7 +21,12 @@ State observation (float32), in this order::
 
 from __future__ import annotations
 
+import dataclasses
+import functools
+
 import numpy as np
+
+from skygrip_env.errors import ConfigError
 
 ACTION_DIM = 6
 ROOM_HALF = 3.0  # m
@@ -64,3 +69,39 @@ def state_bounds(obs_mode: str) -> tuple[np.ndarray, np.ndarray]:
     low = np.concatenate([_BOUNDS[n][0] for n in names]).astype(np.float32)
     high = np.concatenate([_BOUNDS[n][1] for n in names]).astype(np.float32)
     return low, high
+
+
+@dataclasses.dataclass(frozen=True)
+class StateLayout:
+    """Named index ranges of the state vector of one ``obs_mode`` (dm_control-style named access).
+
+    ``layout.uav_pos`` is a ``slice`` into the state vector (``state[layout.uav_pos]``);
+    a field the mode does not have is ``None`` (``target_rel`` in ``"goal"`` and
+    ``"rgbd"``, ``target_normal`` in ``"rgbd"``). ``size`` is the vector's length.
+    """
+
+    obs_mode: str
+    size: int
+    uav_pos: slice
+    uav_quat: slice
+    uav_vel: slice
+    uav_rate: slice
+    arm_q: slice
+    arm_qvel: slice
+    ee_pos: slice
+    prev_action: slice
+    target_rel: slice | None = None
+    target_normal: slice | None = None
+
+    def fields(self) -> dict[str, slice]:
+        """The fields this mode has, in vector order."""
+        return {name: s for name in FIELDS_BY_MODE[self.obs_mode] if (s := getattr(self, name)) is not None}
+
+
+@functools.cache
+def state_layout(obs_mode: str) -> StateLayout:
+    """The :class:`StateLayout` of ``obs_mode`` ("state", "rgbd" or "goal")."""
+    if obs_mode not in FIELDS_BY_MODE:
+        raise ConfigError(f"obs_mode={obs_mode!r} is not allowed; choose one of {list(FIELDS_BY_MODE)}")
+    slices = field_slices(obs_mode)
+    return StateLayout(obs_mode=obs_mode, size=max(s.stop for s in slices.values()), **slices)

@@ -10,11 +10,11 @@ import math
 
 import numpy as np
 
-from skygrip_env import robot_spec as spec
 from skygrip_env import scene
 from skygrip_env.core import SkyGripEnv
-from skygrip_env.episode import EpisodeStart, FlowerPose, yaw_quat
+from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import SkyGripError
+from skygrip_env.geometry import facing_yaw, pollination_point, standoff_uav_pos, yaw_quat
 
 #: Disc centres of flowers stay inside |x| <= FLOWER_REGION[0], |y| <= FLOWER_REGION[1] (m).
 FLOWER_REGION = (2.2, 2.0)
@@ -25,23 +25,6 @@ DISC_HEIGHT_RANGE = (0.9, 1.7)  # m
 HOVER_TARGET = np.array([0.0, 0.0, 1.3])  # m, fixed end-effector point of the Hover task
 HOVER_NORMAL = np.array([-1.0, 0.0, 0.0])
 MIN_FLOWER_SPACING = 1.2  # m between disc centres (horizontal)
-
-
-def pollination_point(pose: FlowerPose) -> np.ndarray:
-    """World position of the disc centre's front face (m)."""
-    return np.asarray(pose.disc_center) + scene.DISC_FRONT * pose.normal
-
-
-def facing_yaw(normal: np.ndarray) -> float:
-    """Yaw (rad) at which the vehicle's body x looks against ``normal``."""
-    return math.atan2(-normal[1], -normal[0])
-
-
-def standoff_uav_pos(target: np.ndarray, yaw: float, arm_q=(0.0, 0.0)) -> np.ndarray:
-    """UAV position that puts the end-effector on ``target`` when level at ``yaw``."""
-    c, s = math.cos(yaw), math.sin(yaw)
-    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-    return np.asarray(target) - rz @ spec.arm_forward_kinematics(np.asarray(arm_q))
 
 
 def _sample_flower(rng: np.random.Generator, avoid: list[np.ndarray], spacing: float) -> FlowerPose:
@@ -230,7 +213,7 @@ class HoverEnv(SkyGripEnv):
     The episode succeeds when the end-effector stays within 5 cm for
     ``hold_time`` (2 s) under gusts. ``max_episode_steps`` = 500 (10 s).
     The target is this documented fixed point, so with ``obs_mode="rgbd"``
-    there is nothing to perceive: agents use ``skygrip_env.tasks.HOVER_TARGET``.
+    there is nothing to perceive: agents use ``skygrip_env.HOVER_TARGET``.
 
     ## Starting state
 
@@ -286,7 +269,7 @@ class ApproachEnv(SkyGripEnv):
                 break
         else:
             raise SkyGripError("could not sample an Approach start")
-        target = pollination_point(flower) + self.standoff * n
+        target = pollination_point(flower.disc_center, n) + self.standoff * n
         start = np.array([start_xy[0], start_xy[1], rng.uniform(1.0, 2.0)])
         bearing = math.atan2(*(flower.disc_center[:2] - start_xy)[::-1])
         yaw = bearing + rng.uniform(-math.radians(45), math.radians(45))
@@ -325,7 +308,7 @@ class AlignEnv(SkyGripEnv):
         for _ in range(10000):
             flower = _sample_flower(rng, [], 0.0)
             n = flower.normal
-            target = pollination_point(flower) + self.standoff * n
+            target = pollination_point(flower.disc_center, n) + self.standoff * n
             yaw_ideal = facing_yaw(n)
             lateral = np.array([-n[1], n[0], 0.0])
             error = (rng.uniform(-0.02, 0.1) * n + rng.uniform(-0.1, 0.1) * lateral

@@ -8,7 +8,7 @@ import math
 
 import pytest
 
-from agents.fsm import (
+from skygrip_agents.fsm import (
     FSMConfig,
     FSMConfigError,
     FSMInputError,

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from agents import ik
+from skygrip_agents import ik
 
 _ENV_ID = "SkyGrip-Align-v0"
 _Q = slice(13, 15)

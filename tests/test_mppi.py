@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from agents import mppi_kernels as kern
-from agents.mppi import MPPI, MPPIConfigError, MPPICost, MPPISettings
-from agents.quad_model import HOVER_ACTION, QuadModel, model_params
+from skygrip_agents import mppi_kernels as kern
+from skygrip_agents.mppi import MPPI, MPPIConfigError, MPPICost, MPPISettings
+from skygrip_agents.quad_model import HOVER_ACTION, QuadModel, model_params
 
 GOAL = np.array([0.0, 0.0, 1.0])
 

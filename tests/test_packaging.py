@@ -1,4 +1,4 @@
-"""The built wheel works on its own: assets packaged, ids registered by the .pth hook."""
+"""The built wheel works on its own: its top-level names, packaged assets and weights, registration on import."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import subprocess
 import sys
 import sysconfig
 import textwrap
+import zipfile
 from pathlib import Path
 
 import gymnasium as gym
@@ -17,54 +18,69 @@ import skygrip_env
 
 REPO = Path(__file__).resolve().parents[1]
 
-# Run with ``-S``, then add this environment's site-packages *without* processing its .pth
-# files: the editable install's .pth would otherwise put the repository on sys.path.
+# Run with ``-S``, then add the wheel's folder and this environment's site-packages
+# *without* processing its .pth files (the editable install's finder would otherwise
+# map the names to the repository).
 _PROBE = textwrap.dedent("""
-    import json, site, sys
-    site.addsitedir({target!r})  # processes the wheel's skygrip_env.pth
+    import json, sys
+    sys.path[:0] = [{target!r}]
     sys.path.append({purelib!r})
     import gymnasium as gym
-    registered = "SkyGrip-Align-v0" in gym.registry
-    imported_early = "skygrip_env" in sys.modules
-    env = gym.make("SkyGrip-Align-v0")
+    before = "SkyGrip-Align-v0" in gym.registry
+    env = gym.make("skygrip_env:SkyGrip-Align-v0")  # Gymnasium imports skygrip_env, which registers
     obs, info = env.reset(seed=0)
     env.step(env.action_space.sample())
-    import _skygrip_autoregister, skygrip_env, skygrip_env.scene as scene
+    import skygrip_env
+    gym.register_envs(skygrip_env)
+    env2 = gym.make("SkyGrip-Hover-v0")
+    import skygrip_agents
+    from skygrip_agents.perception import make_detector
+    detector = make_detector("learned")
     print(json.dumps({{
-        "module": env.unwrapped.__module__,
+        "registered_before_import": before,
         "module_file": sys.modules[env.unwrapped.__module__].__file__,
         "package_file": skygrip_env.__file__,
-        "hook_file": _skygrip_autoregister.__file__,
-        "asset": scene._asset_path("farm.xml"),
-        "registered_on_import": registered,
-        "skygrip_imported_before_make": imported_early,
+        "agents_file": skygrip_agents.__file__,
+        "weights": str(detector.weights_path),
         "obs_shape": list(obs.shape),
+        "hover_steps": env2.spec.max_episode_steps,
     }}))
 """)
 
 
 @pytest.fixture(scope="module")
-def installed_wheel(tmp_path_factory) -> Path:
+def built_wheel(tmp_path_factory) -> Path:
     wheels = tmp_path_factory.mktemp("wheels")
-    target = tmp_path_factory.mktemp("site")
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", "-w", str(wheels), str(REPO)],
-                   check=True, cwd=wheels, timeout=300)
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
+                    "-w", str(wheels), str(REPO)], check=True, cwd=wheels, timeout=300)
     (wheel,) = wheels.glob("skygrip-*.whl")
+    return wheel
+
+
+@pytest.fixture(scope="module")
+def installed_wheel(built_wheel, tmp_path_factory) -> Path:
+    target = tmp_path_factory.mktemp("site")
     subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target", str(target),
-                    str(wheel)], check=True, timeout=300)
+                    str(built_wheel)], check=True, timeout=300)
     return target
 
 
 @pytest.mark.slow
-def test_wheel_contains_the_package_assets_and_hook(installed_wheel):
-    for part in ("skygrip_env/__init__.py", "skygrip_env/assets/farm.xml", "skygrip_env/assets/quadrotor.xml",
-                 "_skygrip_autoregister.py", "skygrip_env.pth"):
-        assert (installed_wheel / part).is_file(), part
-    assert (installed_wheel / "skygrip_env.pth").read_text().strip() == "import _skygrip_autoregister"
+def test_wheel_top_level_names_are_the_projects_own(built_wheel):
+    """No bare `agents` (it collides with other packages), no .pth hooks, no loose modules."""
+    with zipfile.ZipFile(built_wheel) as wheel:
+        names = wheel.namelist()
+        (top_level_file,) = [n for n in names if n.endswith(".dist-info/top_level.txt")] or [None]
+        top = {n.split("/")[0] for n in names if not n.split("/")[0].endswith(".dist-info")}
+    assert top == {"skygrip_env", "skygrip_agents"}, top
+    assert not [n for n in names if n.endswith(".pth")]
+    for part in ("skygrip_env/assets/farm.xml", "skygrip_env/assets/quadrotor.xml", "skygrip_env/py.typed",
+                 "skygrip_agents/py.typed", "skygrip_agents/perception/weights/center_net.pt"):
+        assert part in names, part
 
 
 @pytest.mark.slow
-def test_installed_wheel_registers_ids_without_importing_skygrip(installed_wheel, tmp_path):
+def test_installed_wheel_registers_on_import_and_runs(installed_wheel, tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     env.setdefault("MUJOCO_GL", "egl")
     probe = _PROBE.format(target=str(installed_wheel), purelib=sysconfig.get_paths()["purelib"])
@@ -72,22 +88,23 @@ def test_installed_wheel_registers_ids_without_importing_skygrip(installed_wheel
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     report = json.loads(result.stdout.strip().splitlines()[-1])
-    assert report["registered_on_import"] and not report["skygrip_imported_before_make"]
-    assert report["module"] == "skygrip_env.tasks"
-    for key in ("module_file", "package_file", "hook_file", "asset"):
+    assert not report["registered_before_import"]  # no import hooks: registration is the import's
+    for key in ("module_file", "package_file", "agents_file", "weights"):
         path = Path(report[key]).resolve()
         assert path.is_relative_to(installed_wheel.resolve()), (key, path)
         assert not path.is_relative_to(REPO), (key, path)
-    assert report["obs_shape"] == [32]
+    assert report["obs_shape"] == [32] and report["hover_steps"] == 500
 
 
 def test_gym_make_in_process_after_import():
+    gym.register_envs(skygrip_env)
     assert set(skygrip_env.ENV_IDS) <= set(gym.registry)
     for env_id in skygrip_env.ENV_IDS:
-        env = gym.make(env_id)
-        try:
-            obs, _ = env.reset(seed=0)
-            assert env.observation_space.contains(obs)
-            assert env.spec.max_episode_steps > 0
-        finally:
-            env.close()
+        for name in (env_id, f"skygrip_env:{env_id}"):
+            env = gym.make(name)
+            try:
+                obs, _ = env.reset(seed=0)
+                assert env.observation_space.contains(obs)
+                assert env.spec.max_episode_steps > 0
+            finally:
+                env.close()

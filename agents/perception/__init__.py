@@ -1,11 +1,11 @@
 """Perception-driven targeting: find sunflowers in the arm camera's RGB-D images.
 
-Pipeline (:class:`Perception`): :mod:`~agents.perception.detection` (a
+Pipeline (:class:`Perception`): :mod:`~skygrip_agents.perception.detection` (a
 :class:`Detector` finds seed discs in the RGB image; :class:`ClassicalDetector`
 uses OpenCV colour segmentation and a petal-ring test) ->
-:mod:`~agents.perception.localization` (robust disc depth, deprojection through
+:mod:`~skygrip_agents.perception.localization` (robust disc depth, deprojection through
 the arm's forward kinematics to the world, facing normal from a plane fit) ->
-:mod:`~agents.perception.fusion` (a :class:`TargetTracker` of per-flower Kalman
+:mod:`~skygrip_agents.perception.fusion` (a :class:`TargetTracker` of per-flower Kalman
 filters with outlier gating).
 
 World frame z up, SI units; image pixels ``(u, v)`` from the top-left.
@@ -20,16 +20,16 @@ Example::
 
 from __future__ import annotations
 
-from agents.perception.classical import ClassicalDetector, ClassicalDetectorSettings
-from agents.perception.detection import (
+from skygrip_agents.perception.classical import ClassicalDetector, ClassicalDetectorSettings
+from skygrip_agents.perception.detection import (
     DETECTOR_KINDS,
     Detection,
     Detector,
     DetectorUnavailableError,
     make_detector,
 )
-from agents.perception.fusion import TargetTracker, TrackedFlower, TrackerSettings
-from agents.perception.localization import (
+from skygrip_agents.perception.fusion import TargetTracker, TrackedFlower, TrackerSettings
+from skygrip_agents.perception.localization import (
     FlowerObservation,
     LocalizerSettings,
     camera_pose_in_world,
@@ -38,7 +38,7 @@ from agents.perception.localization import (
     project,
     robust_depth,
 )
-from agents.perception.pipeline import Perception
+from skygrip_agents.perception.pipeline import Perception
 
 __all__ = [
     "DETECTOR_KINDS",

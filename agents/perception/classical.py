@@ -28,7 +28,7 @@ import math
 import cv2
 import numpy as np
 
-from agents.perception.detection import Detection, Detector
+from skygrip_agents.perception.detection import Detection, Detector
 from skygrip_env.errors import ConfigError, check_range
 
 

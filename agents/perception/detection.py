@@ -19,8 +19,8 @@ from skygrip_env.errors import ConfigError
 
 #: Detector kinds ``make_detector`` knows: kind -> "module:Class".
 DETECTOR_KINDS = {
-    "classical": "agents.perception.classical:ClassicalDetector",
-    "learned": "agents.perception.learned:LearnedDetector",
+    "classical": "skygrip_agents.perception.classical:ClassicalDetector",
+    "learned": "skygrip_agents.perception.learned:LearnedDetector",
 }
 
 

@@ -3,7 +3,7 @@
 Each track estimates one flower's pollination point ``x`` (world, m) with
 covariance ``P``. Between frames ``P += q * dt`` (``process_noise``: the target is
 static, but the UAV pose it was seen from drifts). A measurement ``z`` (a
-:class:`~agents.perception.localization.FlowerObservation`) has isotropic noise
+:class:`~skygrip_agents.perception.localization.FlowerObservation`) has isotropic noise
 
     sigma = (noise_floor + noise_range_coeff * range^2) / sqrt(confidence)
 
@@ -31,7 +31,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from agents.perception.localization import FlowerObservation
+from skygrip_agents.perception.localization import FlowerObservation
 from skygrip_env.errors import ConfigError, check_choice, check_range
 
 SELECTIONS = ("confidence", "nearest")
@@ -103,7 +103,7 @@ class TrackedFlower:
         covariance: (3, 3) covariance of ``position``, m^2.
         normal: estimated facing normal, unit.
         disc_radius: estimated seed-disc radius, m.
-        confidence: in [0, 1], see :mod:`agents.perception.fusion`.
+        confidence: in [0, 1], see :mod:`skygrip_agents.perception.fusion`.
         hits: observations fused.
         last_seen: time of the last fused observation, s.
         time_since_seen: tracker time minus ``last_seen``, s.

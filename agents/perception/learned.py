@@ -16,7 +16,7 @@ predicts, on a grid of stride :data:`STRIDE` = 4 px (40 x 30 cells), seven maps:
 A detection is a local maximum of the heatmap (3 x 3 max-pool, as in
 CenterNet) above ``score_threshold``; detections centred inside a better one's
 disc are then dropped. Centres are in the image convention of
-:mod:`agents.perception.detection` (pixel ``(col, row)`` covers
+:mod:`skygrip_agents.perception.detection` (pixel ``(col, row)`` covers
 ``[col, col + 1) x [row, row + 1)``); cell ``(row, col)`` covers
 ``[STRIDE col, STRIDE (col + 1))`` in u.
 
@@ -39,7 +39,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from agents.perception.detection import Detection, Detector, DetectorUnavailableError
+from skygrip_agents.perception.detection import Detection, Detector, DetectorUnavailableError
 from skygrip_env.errors import ConfigError, check_range
 
 #: Network input size (width, height), px.
@@ -181,7 +181,8 @@ class LearnedDetector(Detector):
             self.device = torch.device(device)
         except (RuntimeError, TypeError) as exc:
             raise ConfigError(f"device={device!r} is not a torch device (e.g. 'cpu', 'cuda')") from exc
-        self.network = load_network(weights, self.device)
+        self.weights_path = PACKAGED_WEIGHTS if weights is None else Path(weights)
+        self.network = load_network(self.weights_path, self.device)
 
     def predict(self, rgb: np.ndarray) -> np.ndarray:
         """Raw output maps ``(7, 30, 40)`` float32 of one RGB image (uint8, H x W x 3)."""

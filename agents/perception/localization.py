@@ -14,7 +14,7 @@ axis (m), i.e. ``depth = -z_c``::
 
     u = cx + fx * x_c / depth,    v = cy - fy * y_c / depth.
 
-:func:`localize` turns a :class:`~agents.perception.detection.Detection` into a
+:func:`localize` turns a :class:`~skygrip_agents.perception.detection.Detection` into a
 :class:`FlowerObservation`: a robust depth of the seed disc (median over the valid
 pixels inside the disc, then MAD trimming; 0 = no return is ignored), the disc
 centre deprojected to the world, and the facing normal from a least-squares
@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from agents.perception.detection import Detection
+from skygrip_agents.perception.detection import Detection
 from skygrip_env import robot_spec as spec
 from skygrip_env.errors import ConfigError, check_range
 from skygrip_env.scene import DISC_FRACTION

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from agents.perception.detection import Detector, make_detector
-from agents.perception.fusion import TargetTracker, TrackedFlower, TrackerSettings
-from agents.perception.localization import FlowerObservation, LocalizerSettings, localize
+from skygrip_agents.perception.detection import Detector, make_detector
+from skygrip_agents.perception.fusion import TargetTracker, TrackedFlower, TrackerSettings
+from skygrip_agents.perception.localization import FlowerObservation, LocalizerSettings, localize
 from skygrip_env import robot_spec as spec
 from skygrip_env.errors import ConfigError
 
@@ -16,8 +16,8 @@ class Perception:
 
     Each :meth:`update` detects seed discs in ``obs["rgb"]``, localizes them
     with ``obs["depth"]`` and the UAV pose and arm angles in ``obs["state"]``
-    (:func:`~agents.perception.localization.localize`) and fuses them into
-    flower tracks (:class:`~agents.perception.fusion.TargetTracker`). The
+    (:func:`~skygrip_agents.perception.localization.localize`) and fuses them into
+    flower tracks (:class:`~skygrip_agents.perception.fusion.TargetTracker`). The
     target is the best confirmed track; once chosen it stays locked (while it
     is tracked, even out of view) until :meth:`reset`, so the vehicle does not
     switch flowers mid-approach.

@@ -1,0 +1,69 @@
+"""Frames and poses: quaternions (wxyz, MuJoCo's order), yaw, and the standoff geometry.
+
+World frame z up, body frame FLU, SI units. One implementation of each, used by
+the envs, the agents and the tools.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from skygrip_env import robot_spec as spec
+from skygrip_env import scene
+from skygrip_env.errors import ConfigError
+
+
+def quat_to_mat(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
+    """Rotation matrix ``R`` (3, 3) of a quaternion (w, x, y, z); normalized first.
+
+    A zero or non-finite quaternion raises :class:`~skygrip_env.ConfigError`.
+    """
+    qw, qx, qy, qz = (float(c) for c in quat_wxyz)
+    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    if not n >= 1e-12:  # also NaN
+        raise ConfigError(f"quat_wxyz={list(quat_wxyz)!r} has no direction; expected a unit quaternion")
+    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
+    return np.array([
+        [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qw * qz), 2 * (qx * qz + qw * qy)],
+        [2 * (qx * qy + qw * qz), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qw * qx)],
+        [2 * (qx * qz - qw * qy), 2 * (qy * qz + qw * qx), 1 - 2 * (qx * qx + qy * qy)],
+    ])
+
+
+def yaw_of_quat(quat_wxyz: Sequence[float] | np.ndarray) -> float:
+    """Yaw (rad, about world z) of a quaternion (w, x, y, z), Z-Y-X convention."""
+    w, x, y, z = quat_wxyz
+    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def yaw_quat(yaw: float, roll: float = 0.0, pitch: float = 0.0) -> np.ndarray:
+    """Quaternion wxyz of the Z-Y-X (yaw, pitch, roll) Euler angles, rad."""
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    return np.array([
+        cr * cp * cy + sr * sp * sy,
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+    ])
+
+
+def facing_yaw(normal: np.ndarray) -> float:
+    """Yaw (rad) at which the vehicle's body x looks against a flower's facing ``normal``."""
+    return math.atan2(-normal[1], -normal[0])
+
+
+def standoff_uav_pos(target: np.ndarray, yaw: float, arm_q=(0.0, 0.0)) -> np.ndarray:
+    """UAV position (world, m) that puts the end-effector on ``target`` when level at ``yaw``."""
+    c, s = math.cos(yaw), math.sin(yaw)
+    rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return np.asarray(target) - rz @ spec.arm_forward_kinematics(np.asarray(arm_q))
+
+
+def pollination_point(disc_center: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """World position (m) of the centre of a seed disc's front face: the pollination point."""
+    return np.asarray(disc_center) + scene.DISC_FRONT * np.asarray(normal)
