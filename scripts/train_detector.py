@@ -1,4 +1,4 @@
-"""Train the learned seed-disc detector (:mod:`skygrip_agents.perception.learned`) on synthetic SkyGrip frames.
+"""Train the learned seed-disc detector (:mod:`skygrip_agents.perception.learned`) on SkyGrip frames.
 
 Dataset: arm-camera RGB frames (160 x 120) of a private ``SkyGrip-Approach-v0``
 model with four flowers and eight extra distractor bodies (yellow boxes and
@@ -48,19 +48,15 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import gymnasium as gym
 import mujoco
 import numpy as np
 import torch
+from skygrip_agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
 from torch import nn
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from skygrip_agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
-from skygrip_env import place_camera
+from skygrip_env import FlowerPose, Renderer, place_camera, scene
 from skygrip_env import robot_spec as spec
-from skygrip_env import scene
-from skygrip_env.episode import FlowerPose
-from skygrip_env.rendering import Renderer
 
 _W, _H = INPUT_SIZE
 _GRID = (_H // STRIDE, _W // STRIDE)
@@ -79,22 +75,18 @@ class DatasetScene:
     """A private Approach env whose model has extra distractor bodies; randomizes and labels frames."""
 
     def __init__(self) -> None:
-        self.env = gym.make("SkyGrip-Approach-v0", obs_mode="rgbd", num_flowers=_NUM_FLOWERS,
-                            image_width=_W, image_height=_H)
-        self.raw = raw = self.env.unwrapped
-        root = scene.build_mjcf(scene.SceneOptions(_NUM_FLOWERS, *raw.render_size))
-        # Rendering-only bodies (never stepped): a box, an ellipsoid and a cylinder each.
+        # The farm scene with rendering-only distractor bodies (never stepped): a box, an
+        # ellipsoid and a cylinder each. Chase-view size as the env's default (320 x 240).
+        root = scene.build_mjcf(scene.SceneOptions(_NUM_FLOWERS, 320, 240))
         for k in range(_NUM_DISTRACTORS):
             body = root.worldbody.add("body", name=f"distractor{k}", mocap=True, pos=(0, 0, -20 - k))
             for shape in ("box", "ellipsoid", "cylinder"):
                 body.add("geom", name=f"distractor{k}_{shape}", type=shape, size=(0.05, 0.05, 0.05),
                          rgba=(1, 1, 0, 1), contype=0, conaffinity=0, group=0)
         model = mujoco.MjModel.from_xml_string(root.to_xml_string(), root.get_assets())
-        # The added bodies come last, so every id the env keeps stays valid; check the flowers'.
-        for i, (_, geoms) in enumerate(raw._flower_ids):
-            assert model.geom(f"flower{i}_disc").id == geoms["disc"]
-        raw.model, raw.data = model, mujoco.MjData(model)
-        self.model, self.data = model, raw.data
+        model.opt.timestep = 0.002
+        self.model, self.data = model, mujoco.MjData(model)
+        self.flowers = [scene.FlowerHandles(model, i) for i in range(_NUM_FLOWERS)]
         m = model
         self.discs = [m.geom(f"flower{i}_disc").id for i in range(_NUM_FLOWERS)]
         self.heads = [m.body(f"flower{i}_head").id for i in range(_NUM_FLOWERS)]
@@ -125,7 +117,6 @@ class DatasetScene:
     def close(self) -> None:
         self.segmenter.close()
         self.renderer.close()
-        self.env.close()
 
     # ------------------------------------------------------------ randomization
     def _restore(self) -> None:
@@ -158,7 +149,7 @@ class DatasetScene:
         xy = rng.uniform(-1.0, 1.0, 2) * np.array([2.4, 2.3])
         self.target = FlowerPose(np.array([*xy, rng.uniform(0.7, 1.9)]), float(rng.uniform(-np.pi, np.pi)),
                                  float(rng.uniform(0.07, scene.HEAD_RADIUS_MAX)))
-        self.raw._place_flower(0, self.target)
+        self.flowers[0].place(self.model, self.data, self.target)
 
     def _place_neighbours(self, rng: np.random.Generator, cam: np.ndarray) -> None:
         """Flowers 1-3: often beside the target (heads overlap), sometimes between it and the camera."""
@@ -181,7 +172,8 @@ class DatasetScene:
                 continue
             to_cam = math.atan2(cam[1] - centre[1], cam[0] - centre[0])
             yaw = to_cam + rng.uniform(-1.5, 1.5) if rng.random() < 0.7 else rng.uniform(-np.pi, np.pi)
-            self.raw._place_flower(i, FlowerPose(centre, float(yaw), float(rng.uniform(0.07, 0.15))))
+            self.flowers[i].place(self.model, self.data,
+                                  FlowerPose(centre, float(yaw), float(rng.uniform(0.07, 0.15))))
 
     def _place_distractors(self, rng: np.random.Generator, cam: np.ndarray, look: np.ndarray) -> None:
         m, d = self.model, self.data
@@ -262,7 +254,7 @@ class DatasetScene:
         cam, look = view if view is not None else self._empty_view(rng)
         self._place_neighbours(rng, cam)
         self._place_distractors(rng, cam, look / np.linalg.norm(look))
-        place_camera(self.raw, cam, look, rng.uniform(-0.4, 0.4), rng.uniform(-0.6, 0.6, 2))
+        place_camera(self, cam, look, rng.uniform(-0.4, 0.4), rng.uniform(-0.6, 0.6, 2))
         rgb, _ = self.renderer.render(self.data, depth=False)
         positives, ignores = self.labels()
         return rgb, positives, ignores

@@ -24,13 +24,27 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from skygrip_env import robot_spec, scene
 from skygrip_env.core import ACTION_MODES, OBS_MODES, SkyGripEnv
 from skygrip_env.episode import EpisodeStart, FlowerPose
-from skygrip_env.errors import ActionError, ConfigError, SkyGripError, check_bool, check_choice, check_int, \
-    check_range
-from skygrip_env.geometry import facing_yaw, pollination_point, quat_to_mat, standoff_uav_pos, yaw_of_quat, \
-    yaw_quat
+from skygrip_env.errors import (
+    ActionError,
+    ConfigError,
+    SkyGripError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_range,
+)
+from skygrip_env.geometry import (
+    facing_yaw,
+    pollination_point,
+    quat_to_mat,
+    standoff_uav_pos,
+    yaw_of_quat,
+    yaw_quat,
+)
 from skygrip_env.ground_truth import CameraRig, flower_normal, flower_pollination_point, place_camera
+from skygrip_env.observation import ACTION_DIM, StateLayout, state_layout
 from skygrip_env.registration import ENV_IDS, register_envs
-from skygrip_env.spaces import ACTION_DIM, StateLayout, state_layout
+from skygrip_env.rendering import Renderer
 from skygrip_env.tasks import HOVER_NORMAL, HOVER_TARGET, AlignEnv, ApproachEnv, HoverEnv
 
 __version__ = "0.1.0"
@@ -48,6 +62,7 @@ __all__ = [
     "quat_to_mat", "yaw_of_quat", "yaw_quat", "facing_yaw", "standoff_uav_pos", "pollination_point",
     # ground truth and scene control (tools and tests; agents see observations only)
     "FlowerPose", "EpisodeStart", "CameraRig", "place_camera", "flower_pollination_point", "flower_normal",
+    "Renderer",
     "__version__",
 ]
 

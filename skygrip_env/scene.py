@@ -158,6 +158,47 @@ def petal_layout(head_radius: float) -> tuple[np.ndarray, np.ndarray]:
     return sizes, positions
 
 
+class FlowerHandles:
+    """Ids of flower ``index``'s mocap bodies and resizable geoms in a compiled model; places it."""
+
+    def __init__(self, model, index: int) -> None:
+        m = model
+        self.mocap = {part: m.body(f"flower{index}_{part}").mocapid[0] for part in ("base", "stem", "head")}
+        self.geoms = {name: m.geom(f"flower{index}_{name}").id for name in ("stem", "sepal", "disc")}
+        self.petals = [m.geom(f"flower{index}_petal{k}").id for k in range(NUM_PETALS)]
+
+    def place(self, model, data, pose) -> None:
+        """Move the flower's mocap bodies to ``pose`` (a FlowerPose) and shrink its geoms to its size.
+
+        Safe at any time between steps: only mocap poses and geom sizes change (the
+        compile-time collision bounds, made at the largest size, stay conservative).
+        """
+        import mujoco
+
+        m, d = model, data
+        ids, geoms = self.mocap, self.geoms
+        n = pose.normal
+        center = np.asarray(pose.disc_center, dtype=float)
+        stem_xy = center[:2] - STEM_TOP_BEHIND_DISC * n[:2]
+        half = 0.5 * (center[2] - BASE_TOP)
+        d.mocap_pos[ids["base"]] = (stem_xy[0], stem_xy[1], 0.0)
+        d.mocap_pos[ids["stem"]] = (stem_xy[0], stem_xy[1], BASE_TOP + half)
+        d.mocap_pos[ids["head"]] = center
+        # Head frame: local z = facing normal, local x = world up.
+        up = np.array([0.0, 0.0, 1.0])
+        rot = np.column_stack([up, np.cross(n, up), n])
+        quat = np.zeros(4)
+        mujoco.mju_mat2Quat(quat, rot.reshape(-1))
+        d.mocap_quat[ids["head"]] = quat
+        m.geom_size[geoms["stem"], 1] = half
+        r = pose.head_radius
+        m.geom_size[geoms["sepal"], 0] = 0.5 * r
+        m.geom_size[geoms["disc"], 0] = DISC_FRACTION * r
+        sizes, positions = petal_layout(r)
+        m.geom_size[self.petals] = sizes
+        m.geom_pos[self.petals] = positions
+
+
 def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> tuple[float, ...]:
     forward = (target - eye) / np.linalg.norm(target - eye)
     right = np.cross(forward, [0.0, 0.0, 1.0])

@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from skygrip_env import scene
+from skygrip_env import config, scene
 from skygrip_env.core import SkyGripEnv
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import SkyGripError
@@ -158,30 +158,7 @@ _COMMON_DOC = """
 
     ## Arguments
 
-    | parameter            | default   | allowed                         | description |
-    |----------------------|-----------|---------------------------------|-------------|
-    | obs_mode             | "state"   | "state", "rgbd", "goal"         | observation type |
-    | action_mode          | "rates"   | "rates", "velocity", "motors"   | control interface |
-    | reward_type          | "dense"   | "dense", "sparse"               | reward |
-    | render_mode          | None      | None, "rgb_array", "depth_array" | chase camera; depth metric |
-    | physics_rate         | 500.0     | 100-2000 Hz                     | physics and inner-loop rate |
-    | control_rate         | 50.0      | 5 Hz-physics_rate, divides it    | agent rate |
-    | image_width          | 160       | 16-1920 px                      | arm camera |
-    | image_height         | 120       | 16-1920 px                      | arm camera |
-    | render_width         | 320       | 16-1920 px                      | chase camera |
-    | render_height        | 240       | 16-1920 px                      | chase camera |
-    | render_shadows       | False     | bool                            | shadows in render() (slow on CPU) |
-    | num_flowers          | 1         | 1-4                             | flower 0 is the target; others distract |
-    | standoff             | 0.04      | 0-0.3 m                         | target = pollination point + standoff * normal |
-    | success_threshold    | 0.05      | 0.001-1 m                       | end-effector error for success |
-    | hold_time            | {hold}    | 0-60 s                          | time within threshold for episode success |
-    | terminate_on_success | True      | bool                            | end the episode when the hold completes |
-    | wind_speed           | {wind}    | 0-5 m/s                         | mean wind, random horizontal heading |
-    | gust_std             | {gust}    | 0-3 m/s                         | Ornstein-Uhlenbeck gust std |
-    | gust_time_constant   | 1.0       | 0.05-60 s                       | gust correlation time |
-    | state_noise_std      | 0.0       | 0-0.5                           | state noise (m; x2 velocity, x5 rates, ...) |
-    | depth_noise_std      | {dnoise}  | 0-0.1                           | depth noise std at 1 m (grows with z^2) |
-    | depth_missing_prob   | {dmiss}   | 0-0.9                           | fraction of missing depth pixels |
+{arguments}
 
     Unknown or invalid arguments raise ``skygrip_env.ConfigError`` naming the
     parameter and what is allowed.
@@ -193,10 +170,9 @@ _COMMON_DOC = """
 
 
 def _document(cls):
-    d = cls.task_defaults
-    cls.__doc__ = cls.__doc__ + _COMMON_DOC.format(
-        hold=d["hold_time"], wind=d["wind_speed"], gust=d["gust_std"],
-        dnoise=d["depth_noise_std"], dmiss=d["depth_missing_prob"])
+    """Append the shared sections, with the task's argument defaults (from :mod:`config`)."""
+    table = config.arguments_table({**config.TASK_DEFAULTS, **cls.task_defaults})
+    cls.__doc__ = cls.__doc__ + _COMMON_DOC.replace("{arguments}", table)
     return cls
 
 

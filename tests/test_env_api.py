@@ -14,8 +14,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from skygrip_env import ENV_IDS, robot_spec, spaces
-from skygrip_env.core import OBS_MODES as ENV_OBS_MODES
+from skygrip_env import ENV_IDS, robot_spec, state_layout
+from skygrip_env import OBS_MODES as ENV_OBS_MODES
 
 OBS_MODES = ("state", "rgbd", "goal")
 INFO_KEYS = ("is_success", "ee_error", "ee_pos", "target_pos", "uav_pos", "uav_quat",
@@ -153,7 +153,7 @@ def test_no_observation_entry_that_should_move_stays_constant(env_id, obs_mode, 
     assert len(trace) > 5
     states = np.array([_state(o) for o in trace])
     constant = {"target_normal"}  # the flower does not turn within an episode
-    for name, index in spaces.field_slices(obs_mode).items():
+    for name, index in state_layout(obs_mode).fields().items():
         for k in range(index.start, index.stop):
             moved = np.ptp(states[:, k]) > 0.0
             assert moved != (name in constant), f"{name}[{k - index.start}] moved={moved}"
@@ -225,7 +225,7 @@ def test_dense_reward_terms_follow_the_documented_formulas(env_id, make_env, pla
     obs, _ = env.reset(seed=0)
     tilt = np.radians(20.0)
     place_vehicle(env, (0.0, 0.0, 1.5), (np.cos(tilt / 2), np.sin(tilt / 2), 0.0, 0.0))
-    previous = obs[spaces.field_slices("state")["prev_action"]]
+    previous = obs[state_layout("state").prev_action]
     action = _near_hover_actions(seed=9, n=1, scale=0.5)[0]
     _, _, _, _, info = env.step(action)
     error = info["ee_error"]
@@ -302,7 +302,7 @@ def test_success_terminates_after_hold(env_id, make_env, place_vehicle, hover_ac
 @pytest.mark.parametrize("obs_mode", ["state", "rgbd"])
 def test_async_vector_env(obs_mode):
     env = gym.make(ENV_IDS[0], obs_mode=obs_mode)
-    assert env.unwrapped._obs_renderer is None  # no GL context before the first render
+    assert not env.unwrapped.camera_started  # no GL context before the first render
     env.close()
     # "spawn": a forked worker inherits this process's EGL state (earlier tests rendered) and hangs.
     envs = gym.make_vec("SkyGrip-Align-v0", num_envs=2, vectorization_mode="async",
@@ -333,7 +333,7 @@ def test_pickle_round_trip(env_id, obs_mode, make_env, hover_action):
     clone = pickle.loads(pickle.dumps(env))
     try:
         assert clone.unwrapped.obs_mode == obs_mode
-        assert clone.unwrapped._wind.speed == 1.0
+        assert clone.unwrapped.wind_speed == 1.0
         _assert_same_trace(_rollout(env, 4, hover_action[None]), _rollout(clone, 4, hover_action[None]))
     finally:
         clone.close()

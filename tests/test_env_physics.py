@@ -9,7 +9,7 @@ import pytest
 
 from skygrip_env import ENV_IDS
 from skygrip_env import robot_spec as spec
-from skygrip_env.tasks import facing_yaw, standoff_uav_pos
+from skygrip_env import facing_yaw, standoff_uav_pos
 
 CALM = {"wind_speed": 0.0, "gust_std": 0.0}
 MOTORS_HOVER = 2.0 * (spec.HOVER_THRUST / 4) / spec.ROTOR_MAX_THRUST - 1.0  # motors-mode a[i]
@@ -286,7 +286,7 @@ def test_wind_drag_pushes_downwind_and_gusts_have_their_std(make_env, place_vehi
     env = make_env("SkyGrip-Hover-v0", wind_speed=2.0, gust_std=0.0)
     env.reset(seed=3)
     place_vehicle(env, (0.0, 0.0, 1.5))
-    wind = env.unwrapped._wind.velocity.copy()
+    wind = env.unwrapped.ground_truth_info()["wind_velocity"]
     assert np.linalg.norm(wind[:2]) == pytest.approx(2.0) and wind[2] == 0.0
     for _ in range(25):
         _, _, _, _, info = env.step(hover_action)
@@ -296,8 +296,9 @@ def test_wind_drag_pushes_downwind_and_gusts_have_their_std(make_env, place_vehi
     gusty.reset(seed=4)
     samples = []
     for _ in range(3000):
-        gusty.unwrapped._wind.advance(0.02)
-        samples.append(gusty.unwrapped._wind.velocity.copy())
+        place_vehicle(gusty, (0.0, 0.0, 1.5))  # keep it flying: only the wind's samples matter
+        *_, info = gusty.step(hover_action)
+        samples.append(info["wind_velocity"])
     std = np.std(np.array(samples), axis=0)
     np.testing.assert_allclose(std[:2], 0.5, rtol=0.15)
     assert std[2] < 0.5 * std[0]  # vertical gusts are weaker

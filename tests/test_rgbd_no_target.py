@@ -1,7 +1,7 @@
 """obs_mode="rgbd": the state vector carries no target; the target must be perceived.
 
 The expectation is built from the scene, not from the env's own field table
-(skygrip_env/spaces.py): two episodes whose flowers (and so targets) differ, with
+(skygrip_env/observation.py): two episodes whose flowers (and so targets) differ, with
 the vehicle put in exactly the same state, must give the same ``obs["state"]``.
 The same procedure in ``obs_mode="state"`` (which does observe the target) is the
 control: there the two observations differ, so the comparison can see a target.
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from skygrip_env import ENV_IDS
+from skygrip_env import ENV_IDS, FlowerPose
 
 CALM = {"wind_speed": 0.0, "gust_std": 0.0}  # no per-episode wind: the physics is the same
 SEEDS = (0, 1)
@@ -110,10 +110,9 @@ def test_moving_the_flower_leaves_the_rgbd_state_unchanged(env_id, make_env, pla
         raw = env.unwrapped
         if k == 1:  # shift flower 0 (every mocap body of it) and the target by 0.3 m sideways
             shift = np.array([0.3, -0.2, 0.1])
-            model = raw.model
-            for part in ("base", "stem", "head"):
-                raw.data.mocap_pos[model.body(f"flower0_{part}").mocapid[0]] += shift
-            raw._target_pos = raw._target_pos + shift
+            flower = raw.flowers[0]
+            raw.place_flower(0, FlowerPose(flower.disc_center + shift, flower.yaw, flower.head_radius))
+            raw.set_target(raw.ground_truth_info()["target_pos"] + shift)
         observations.append(env.step(hover_action))
     (obs_a, _, _, _, info_a), (obs_b, _, _, _, info_b) = observations
     np.testing.assert_allclose(info_b["target_pos"] - info_a["target_pos"], [0.3, -0.2, 0.1], atol=1e-12)

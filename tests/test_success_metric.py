@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from skygrip_env.tasks import facing_yaw, standoff_uav_pos
+from skygrip_env import facing_yaw, standoff_uav_pos
 
 
 def _put_ee(env, place_vehicle, offset_along_normal: float) -> None:

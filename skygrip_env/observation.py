@@ -1,4 +1,4 @@
-"""Observation layout and bounds of the SkyGrip state vector.
+"""The observation: layout and bounds of the state vector, and its assembly from MjData.
 
 State observation (float32), in this order::
 
@@ -24,6 +24,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 
+import mujoco
 import numpy as np
 
 from skygrip_env.errors import ConfigError
@@ -105,3 +106,57 @@ def state_layout(obs_mode: str) -> StateLayout:
         raise ConfigError(f"obs_mode={obs_mode!r} is not allowed; choose one of {list(FIELDS_BY_MODE)}")
     slices = field_slices(obs_mode)
     return StateLayout(obs_mode=obs_mode, size=max(s.stop for s in slices.values()), **slices)
+
+
+# State-noise scales per field, multiplied by state_noise_std.
+_NOISE_SCALE = {"uav_pos": 1.0, "uav_quat": 0.2, "uav_vel": 2.0, "uav_rate": 5.0,
+                "arm_q": 0.2, "arm_qvel": 2.0, "ee_pos": 1.0, "target_rel": 1.0}
+
+
+class StateObserver:
+    """Builds the float32 state vector of ``obs_mode`` from ``MjData`` (with optional noise)."""
+
+    def __init__(self, model: mujoco.MjModel, obs_mode: str, arm_qadr, arm_dadr, noise_std: float) -> None:
+        self.obs_mode = obs_mode
+        self.slices = field_slices(obs_mode)
+        self.low, self.high = state_bounds(obs_mode)
+        self.noise_std = float(noise_std)
+        nq, nv = model.nq, model.nv
+        ee = nq + nv
+        # Indices from concat(qpos, qvel, ee, prev_action[, target_rel][, normal]) to the layout.
+        index = [*range(0, 7), *range(nq, nq + 6), *arm_qadr, *(nq + j for j in arm_dadr),
+                 *range(ee, ee + 3 + ACTION_DIM)]
+        rest = ee + 3 + ACTION_DIM
+        if obs_mode == "state":
+            index += range(rest, rest + 3)
+            rest += 3
+        if obs_mode in ("state", "goal"):
+            index += range(rest, rest + 3)
+        self._index = np.array(index, dtype=np.intp)
+
+    def state(self, data: mujoco.MjData, ee: np.ndarray, prev_action: np.ndarray, target_pos: np.ndarray,
+              target_normal: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """The state vector; ``ee`` is the end-effector position (world)."""
+        # Why: one concatenate and one gather instead of eight slices and fancy
+        # indices: a few us less per step, the same values.
+        parts = [data.qpos, data.qvel, ee, prev_action]
+        if self.obs_mode == "state":
+            parts.append(target_pos - ee)
+        if self.obs_mode in ("state", "goal"):
+            parts.append(target_normal)
+        state = np.concatenate(parts)[self._index]
+        if self.noise_std > 0.0:
+            state = self._add_noise(state, rng)
+        # np.clip without its Python wrapper (same result, NaN included).
+        np.maximum(state, self.low, out=state)
+        np.minimum(state, self.high, out=state)
+        return state.astype(np.float32)
+
+    def _add_noise(self, state: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        for name, scale in _NOISE_SCALE.items():
+            s = self.slices.get(name)
+            if s is not None:
+                state[s] += rng.normal(0.0, scale * self.noise_std, s.stop - s.start)
+        quat = self.slices["uav_quat"]
+        state[quat] /= np.linalg.norm(state[quat])
+        return state
