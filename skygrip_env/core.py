@@ -361,22 +361,27 @@ class SkyGripEnv(gym.Env, EzPickle):
         return self._get_info(flower_contact=False, reason=None)
 
     def _ee_clearance(self, ee: np.ndarray) -> float:
-        """Signed distance (m) from ``ee`` to the nearest flower head's front face.
+        """Signed distance (m) from ``ee`` to the nearest flower head.
 
-        Each head's front face is taken as a disc of the head's radius in the plane of
-        the seed disc's front face (``flower_head_fronts``). In front of or behind that
-        disc the distance is along the facing normal (negative: behind the front face,
-        i.e. inside or through the head); beside it, the distance to its rim.
-        Plain floats: a few microseconds per step for up to four flowers.
+        Each head is taken as a solid disc of the head's radius, from the seed disc's
+        front face back to the sepal's back (``scene.HEAD_DEPTH``). In front of it the
+        distance is along the facing normal; beside or behind it, to its surface;
+        inside it, minus the depth behind the front face (negative = touching or
+        through the head). Plain floats: a few microseconds per step for four flowers.
         """
         best = math.inf
+        depth = scene.HEAD_DEPTH
         x, y, z = float(ee[0]), float(ee[1]), float(ee[2])
         for (fx, fy, fz), (nx, ny, nz), radius in self._head_fronts:
             rx, ry, rz = x - fx, y - fy, z - fz
             axial = rx * nx + ry * ny + rz * nz
             lx, ly, lz = rx - axial * nx, ry - axial * ny, rz - axial * nz
             beside = math.sqrt(lx * lx + ly * ly + lz * lz) - radius
-            clearance = axial if beside <= 0.0 else math.hypot(beside, axial)
+            outside = axial if axial > 0.0 else (-depth - axial if axial < -depth else 0.0)
+            if beside <= 0.0 and outside == 0.0:
+                clearance = axial  # inside the head: how far behind its front face
+            else:
+                clearance = math.hypot(max(beside, 0.0), outside)
             best = min(best, clearance)
         return best
 

@@ -49,6 +49,7 @@ PETAL_HALF_THICKNESS = 0.003  # m
 PETAL_CENTER = -0.004  # m along the normal: petal fronts lie 7 mm behind the disc face
 SEPAL_HALF_THICKNESS = 0.012  # m
 SEPAL_CENTER = -0.02  # m along the normal
+HEAD_DEPTH = DISC_FRONT - (SEPAL_CENTER - SEPAL_HALF_THICKNESS)  # m, disc front face to sepal back
 BASE_TOP = 2 * PEDESTAL_HALF_SIZE[2] + 2 * POT_HALF_HEIGHT  # m, where the stem starts
 
 _FLOWER_CONTYPE, _FLOWER_CONAFFINITY = 4, 3

@@ -148,9 +148,9 @@ _COMMON_DOC = """
     Every step: ``is_success`` (the episode has succeeded so far, see above),
     ``within_tolerance`` (this step's test), ``ee_error`` (m, end-effector to
     target), ``ee_clearance`` (m, signed distance from the end-effector to the
-    nearest flower head's front face: along the facing normal in front of or
-    behind the head, negative behind the front face; to the head's rim beside
-    it), ``ee_pos``, ``target_pos``, ``target_normal``, ``uav_pos``,
+    nearest flower head, a solid disc from the seed disc's face to the sepal's
+    back: along the facing normal in front of it, to its surface beside or
+    behind it, negative inside it), ``ee_pos``, ``target_pos``, ``target_normal``, ``uav_pos``,
     ``uav_quat`` (wxyz), ``arm_q``, ``flower_contact``, ``termination_reason``
     (str or None), ``time`` (s), ``hold_time`` (s, time within tolerance so far),
     ``success_held`` (the same as ``is_success``) and ``wind_velocity`` (world,

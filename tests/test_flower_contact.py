@@ -99,11 +99,14 @@ def test_ee_clearance_beside_the_head_is_the_distance_to_its_rim(make_env, place
     env = make_env("SkyGrip-Align-v0", wind_speed=0.0, gust_std=0.0)
     env.reset(seed=0)
     env.unwrapped.place_flower(0, FlowerPose(disc_center=CENTER, yaw=0.0, head_radius=RADIUS))
-    rim_gap, axial = 0.12, -0.05  # beside the head and a little behind its front plane
+    rim_gap, axial = 0.12, -0.02  # beside the head, within its depth
     side = np.array([0.0, 1.0, 0.0])
     ee = CENTER + scene.DISC_FRONT * NORMAL + (RADIUS + rim_gap) * side + axial * NORMAL
     place_vehicle(env, standoff_uav_pos(ee, 0.0))
-    assert env.unwrapped.ground_truth_info()["ee_clearance"] == pytest.approx(math.hypot(rim_gap, axial))
+    assert env.unwrapped.ground_truth_info()["ee_clearance"] == pytest.approx(rim_gap)
+    ee = ee + 0.03 * NORMAL  # now beside and 1 cm in front of the front plane
+    place_vehicle(env, standoff_uav_pos(ee, 0.0))
+    assert env.unwrapped.ground_truth_info()["ee_clearance"] == pytest.approx(math.hypot(rim_gap, 0.01))
 
 
 def test_every_drawn_flower_geom_collides_with_the_robot(make_env):
@@ -116,3 +119,13 @@ def test_every_drawn_flower_geom_collides_with_the_robot(make_env):
         assert model.geom_group[g] == scene.FLOWER_GEOM_GROUP, model.geom(g).name
         assert model.geom_conaffinity[g] & 1, model.geom(g).name  # collides with the robot (contype 1)
         assert model.geom_type[g] in PRIMITIVES, model.geom(g).name
+
+
+def test_ee_clearance_behind_the_head_is_the_distance_to_its_back(make_env, place_vehicle):
+    """Far behind a head (in line with it) is far from it, not deep inside."""
+    env = make_env("SkyGrip-Align-v0", wind_speed=0.0, gust_std=0.0)
+    env.reset(seed=0)
+    env.unwrapped.place_flower(0, FlowerPose(disc_center=CENTER, yaw=0.0, head_radius=RADIUS))
+    front = CENTER + scene.DISC_FRONT * NORMAL
+    place_vehicle(env, standoff_uav_pos(front - 0.5 * NORMAL, 0.0))
+    assert env.unwrapped.ground_truth_info()["ee_clearance"] == pytest.approx(0.5 - scene.HEAD_DEPTH)
