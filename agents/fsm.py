@@ -52,7 +52,9 @@ import math
 from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
-from skygrip_env.errors import ConfigError, SkyGripError
+from skygrip_agents.validation import FINITE, above, check_real, errors_as
+
+from skygrip_env import ConfigError, SkyGripError, check_bool, check_range
 
 __all__ = [
     "FSMConfig",
@@ -117,69 +119,31 @@ class FSMConfig:
     recover_timeout: float = 10.0  # s (>= recover_min_time)
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise FSMConfigError(f"FSMConfig.{f.name}={value!r} is not a number")
-            if math.isnan(value):
-                raise FSMConfigError(f"FSMConfig.{f.name}={value!r} is NaN")
-        self._check("min_confidence", 0.0, 1.0)
-        for name in ("approach_tol", "v_tol", "hold_tol", "hold_duration"):
-            self._check(name, 0.0, math.inf, low_open=True, high_open=True)
-        for name in (
-            "lost_timeout",
-            "min_body_clearance",
-            "min_ee_clearance",
-            "clearance_margin",
-        ):
-            self._check(name, 0.0, math.inf, high_open=True)
-        for name in (
-            "search_timeout",
-            "approach_timeout",
-            "align_timeout",
-            "recover_min_time",
-        ):
-            self._check(name, 0.0, math.inf, low_open=True)
-        self._check(
-            "hold_exit_tol",
-            self.hold_tol,
-            math.inf,
-            high_open=True,
-            low_name="hold_tol",
+        # Open ends become the nearest float inside them (check_range's bounds are closed):
+        # tolerances must be > 0, clearances finite, timeouts may be inf (disabled).
+        positive_finite, finite, positive = (above(0.0), FINITE), (0.0, FINITE), (above(0.0), math.inf)
+        bounds = {
+            "min_confidence": (0.0, 1.0),
+            **dict.fromkeys(("approach_tol", "v_tol", "hold_tol", "hold_duration"), positive_finite),
+            **dict.fromkeys(("lost_timeout", "min_body_clearance", "min_ee_clearance", "clearance_margin"),
+                            finite),
+            **dict.fromkeys(("search_timeout", "approach_timeout", "align_timeout", "recover_min_time"),
+                            positive),
+        }
+        with errors_as(FSMConfigError):
+            for f in fields(self):
+                low, high = bounds.get(f.name, (-math.inf, math.inf))  # the rest: ordering rules below
+                check_real(f"FSMConfig.{f.name}", getattr(self, f.name), low, high)
+        # Hysteresis bands and timeouts bounded by another parameter.
+        ordered = (
+            ("hold_exit_tol", self.hold_tol, FINITE, "hold_tol <= hold_exit_tol < inf"),
+            ("done_exit_tol", self.hold_exit_tol, math.inf, "hold_exit_tol <= done_exit_tol"),
+            ("align_recover_tol", above(self.hold_exit_tol), math.inf, "hold_exit_tol < align_recover_tol"),
+            ("recover_timeout", self.recover_min_time, math.inf, "recover_min_time <= recover_timeout"),
         )
-        self._check("done_exit_tol", self.hold_exit_tol, math.inf, low_name="hold_exit_tol")
-        self._check(
-            "align_recover_tol",
-            self.hold_exit_tol,
-            math.inf,
-            low_open=True,
-            low_name="hold_exit_tol",
-        )
-        self._check(
-            "recover_timeout",
-            self.recover_min_time,
-            math.inf,
-            low_name="recover_min_time",
-        )
-
-    def _check(
-        self,
-        name: str,
-        low: float,
-        high: float,
-        *,
-        low_open: bool = False,
-        high_open: bool = False,
-        low_name: str | None = None,
-    ) -> None:
-        value = getattr(self, name)
-        too_low = value <= low if low_open else value < low
-        too_high = value >= high if high_open else value > high
-        if too_low or too_high:
-            lo = f"{low_name} ({low})" if low_name else f"{low}"
-            lo_op, hi_op = "<" if low_open else "<=", "<" if high_open else "<="
-            allowed = f"{lo} {lo_op} {name} {hi_op} {high}"
-            raise FSMConfigError(f"FSMConfig.{name}={value!r} is out of range; allowed: {allowed}")
+        for name, low, high, rule in ordered:
+            with errors_as(FSMConfigError, rule):
+                check_range(f"FSMConfig.{name}", getattr(self, name), low, high)
 
 
 @dataclass(frozen=True)
@@ -211,25 +175,13 @@ class FSMInputs:
     ee_clearance: float = math.inf
 
     def __post_init__(self) -> None:
-        if not math.isfinite(self.t):
-            raise FSMInputError(f"FSMInputs.t={self.t!r} is invalid; allowed: finite seconds")
-        if not 0.0 <= self.target_confidence <= 1.0:
-            raise FSMInputError(
-                f"FSMInputs.target_confidence={self.target_confidence!r} is out of range; allowed: [0, 1]"
-            )
-        for name in (
-            "time_since_seen",
-            "ee_error",
-            "uav_to_standoff",
-            "uav_speed",
-            "body_clearance",
-            "ee_clearance",
-        ):
-            value = getattr(self, name)
-            if not value >= 0.0:  # also rejects NaN
-                raise FSMInputError(
-                    f"FSMInputs.{name}={value!r} is invalid; allowed: >= 0 (inf when unknown)"
-                )
+        with errors_as(FSMInputError):
+            check_range("FSMInputs.t", self.t, -FINITE, FINITE)
+            check_bool("FSMInputs.target_known", self.target_known)
+            check_range("FSMInputs.target_confidence", self.target_confidence, 0.0, 1.0)
+            for name in ("time_since_seen", "ee_error", "uav_to_standoff", "uav_speed", "body_clearance",
+                         "ee_clearance"):
+                check_range(f"FSMInputs.{name}", getattr(self, name), 0.0, math.inf)  # inf: unknown
 
 
 @dataclass(frozen=True)

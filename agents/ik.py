@@ -25,16 +25,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from skygrip_agents.validation import FINITE, errors_as
 
-from skygrip_env import robot_spec
-from skygrip_env.errors import SkyGripError
+from skygrip_env import SkyGripError, check_range, quat_to_mat, robot_spec
 
 __all__ = [
     "IKError",
     "IKResult",
     "arm_correction",
     "forward_kinematics",
-    "rotation_from_quat",
     "solve_ik",
     "split_target",
 ]
@@ -190,8 +189,8 @@ def solve_ik(
     """
     p = _vector(target_body, 3, "target_body")
     ref = (0.0, 0.0) if q_ref is None else _vector(q_ref, 2, "q_ref")
-    if not tol >= 0.0:
-        raise IKError(f"tol={tol!r} is invalid; allowed: >= 0 m")
+    with errors_as(IKError):
+        check_range("tol", tol, 0.0, math.inf)
     u, w = p[1] - _BASE[1], _BASE[2] - p[2]
 
     def yz_distance(q: tuple[float, float]) -> float:
@@ -214,38 +213,6 @@ def solve_ik(
     residual = np.asarray(p) - forward_kinematics(q)
     reachable = bool(math.hypot(residual[1], residual[2]) <= tol)
     return IKResult(q=q, reachable=reachable, residual=residual)
-
-
-def rotation_from_quat(quat_wxyz: Sequence[float] | np.ndarray) -> np.ndarray:
-    """Rotation matrix ``R_wb`` (3, 3) of a quaternion (w, x, y, z), MuJoCo's order.
-
-    The quaternion is normalized first; a zero or non-finite one raises
-    :class:`IKError`.
-    """
-    qw, qx, qy, qz = _vector(quat_wxyz, 4, "quat_wxyz")
-    n = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
-    if n < 1e-12:
-        raise IKError(f"quat_wxyz={quat_wxyz!r} has zero norm; expected a unit quaternion")
-    qw, qx, qy, qz = qw / n, qx / n, qy / n, qz / n
-    return np.array(
-        [
-            [
-                1 - 2 * (qy * qy + qz * qz),
-                2 * (qx * qy - qw * qz),
-                2 * (qx * qz + qw * qy),
-            ],
-            [
-                2 * (qx * qy + qw * qz),
-                1 - 2 * (qx * qx + qz * qz),
-                2 * (qy * qz - qw * qx),
-            ],
-            [
-                2 * (qx * qz - qw * qy),
-                2 * (qy * qz + qw * qx),
-                1 - 2 * (qx * qx + qy * qy),
-            ],
-        ]
-    )
 
 
 def _rot_z(yaw: float) -> np.ndarray:
@@ -288,10 +255,11 @@ def split_target(
     p_target_world = np.asarray(_vector(target_world, 3, "target_world"))
     (yaw,) = _vector([uav_yaw], 1, "uav_yaw")
     q_des = np.asarray(_vector(q_nominal, 2, "q_nominal"))
-    if not all(_Q_LO <= v <= _Q_HI for v in q_des):
-        raise IKError(f"q_nominal={q_nominal!r} is outside JOINT_RANGE [{_Q_LO}, {_Q_HI}] rad")
-    if not (math.isfinite(standoff) and standoff >= 0.0):
-        raise IKError(f"standoff={standoff!r} is invalid; allowed: finite, >= 0 m")
+    with errors_as(IKError, "JOINT_RANGE, rad"):
+        for i, q in enumerate(q_des):
+            check_range(f"q_nominal[{i}]", q, _Q_LO, _Q_HI)
+    with errors_as(IKError, "m"):
+        check_range("standoff", standoff, 0.0, FINITE)
     p_ee_body = forward_kinematics(q_des) + np.array([standoff, 0.0, 0.0])
     return p_target_world - _rot_z(yaw) @ p_ee_body, q_des
 
@@ -312,7 +280,8 @@ def arm_correction(
     Args:
         target_world: ``p_target_world`` (3,), m.
         uav_pos: ``p_wb`` (3,), m, world.
-        uav_quat: attitude ``R_wb`` as a quaternion (w, x, y, z).
+        uav_quat: attitude ``R_wb`` (body -> world) as a quaternion (w, x, y, z), normalized
+            here (:func:`skygrip_env.quat_to_mat`).
         q_ref: current joint angles (2,), rad, for the elbow choice; default (0, 0).
 
     Returns:
@@ -321,5 +290,6 @@ def arm_correction(
     """
     p_wb = np.asarray(_vector(uav_pos, 3, "uav_pos"))
     p_target_world = np.asarray(_vector(target_world, 3, "target_world"))
-    R_wb = rotation_from_quat(uav_quat)
+    with errors_as(IKError):  # a zero quaternion has no attitude
+        R_wb = quat_to_mat(_vector(uav_quat, 4, "uav_quat"))
     return solve_ik(R_wb.T @ (p_target_world - p_wb), q_ref).q

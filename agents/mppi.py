@@ -24,25 +24,19 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
-
 from skygrip_agents import feedback as fb
 from skygrip_agents import mppi_kernels as kern
-from skygrip_agents.quad_model import CONTROL_DIM, HOVER_ACTION, STATE_DIM, model_params
+from skygrip_agents.quad_model import CONTROL_DIM, HOVER_ACTION, STATE_DIM, lagged_thrust, model_params
+from skygrip_agents.validation import below, errors_as
+
+from skygrip_env import ConfigError, check_bool, check_int, check_range
 from skygrip_env import robot_spec as spec
-from skygrip_env.errors import ConfigError
 
 __all__ = ["MPPI", "MPPIConfigError", "MPPICost", "MPPISettings"]
 
 
 class MPPIConfigError(ConfigError):
     """An MPPI setting or cost weight is out of its allowed range."""
-
-
-def _check(name: str, value: float, low: float, high: float, *, closed_high: bool = True) -> None:
-    ok = low <= value <= high if closed_high else low <= value < high
-    if not ok:  # NaN fails both
-        bracket = "]" if closed_high else ")"
-        raise MPPIConfigError(f"{name}={value!r} is out of range; allowed: [{low}, {high}{bracket}")
 
 
 @dataclass(frozen=True)
@@ -68,8 +62,9 @@ class MPPICost:
     terminal_velocity: float = 20.0
 
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            _check(f"cost.{f.name}", float(getattr(self, f.name)), 0.0, 1e6)
+        with errors_as(MPPIConfigError):
+            for f in dataclasses.fields(self):
+                check_range(f"cost.{f.name}", getattr(self, f.name), 0.0, 1e6)
 
     def as_array(self) -> np.ndarray:
         """Weights packed in the layout of :mod:`skygrip_agents.mppi_kernels` (``W_*``)."""
@@ -119,24 +114,23 @@ class MPPISettings:
     cost: MPPICost = field(default_factory=MPPICost)
 
     def __post_init__(self) -> None:
-        _check("horizon", self.horizon, 1, 1000)
-        _check("num_samples", self.num_samples, 2, 1 << 20)
-        _check("timestep", self.timestep, 1e-4, 1.0)
-        _check("temperature", self.temperature, 1e-9, 1e9)
-        _check("noise_correlation", self.noise_correlation, 0.0, 1.0, closed_high=False)
-        _check("feedback_weight_fraction", self.feedback_weight_fraction, 0.0, 1.0)
-        _check("feedback_max_samples", self.feedback_max_samples, 1, 1 << 20)
-        for name in ("horizon", "num_samples", "feedback_max_samples"):
-            if not isinstance(getattr(self, name), int | np.integer):
-                raise MPPIConfigError(f"{name}={getattr(self, name)!r} must be an int")
-        for name in ("noise_std", "control_low", "control_high"):
-            if len(getattr(self, name)) != CONTROL_DIM:
-                raise MPPIConfigError(f"{name}={getattr(self, name)!r} must have 4 entries")
-        for i, s in enumerate(self.noise_std):
-            _check(f"noise_std[{i}]", float(s), 0.0, 2.0)
-        for i, (lo, hi) in enumerate(zip(self.control_low, self.control_high, strict=True)):
-            _check(f"control_low[{i}]", float(lo), -1.0, 1.0)
-            _check(f"control_high[{i}]", float(hi), float(lo), 1.0)
+        with errors_as(MPPIConfigError):
+            check_int("horizon", self.horizon, 1, 1000)
+            check_int("num_samples", self.num_samples, 2, 1 << 20)
+            check_range("timestep", self.timestep, 1e-4, 1.0)
+            check_range("temperature", self.temperature, 1e-9, 1e9)
+            check_range("noise_correlation", self.noise_correlation, 0.0, below(1.0))  # 1: noise never renews
+            check_bool("feedback", self.feedback)
+            check_range("feedback_weight_fraction", self.feedback_weight_fraction, 0.0, 1.0)
+            check_int("feedback_max_samples", self.feedback_max_samples, 1, 1 << 20)
+            for name in ("noise_std", "control_low", "control_high"):
+                if len(getattr(self, name)) != CONTROL_DIM:
+                    raise MPPIConfigError(f"{name}={getattr(self, name)!r} must have {CONTROL_DIM} entries")
+            for i, s in enumerate(self.noise_std):
+                check_range(f"noise_std[{i}]", s, 0.0, 2.0)
+            for i, (lo, hi) in enumerate(zip(self.control_low, self.control_high, strict=True)):
+                check_range(f"control_low[{i}]", lo, -1.0, 1.0)
+                check_range(f"control_high[{i}]", hi, float(lo), 1.0)
         if not isinstance(self.cost, MPPICost):
             raise MPPIConfigError(f"cost={self.cost!r} must be an MPPICost")
 
@@ -167,7 +161,7 @@ class MPPI:
         self._hover = np.clip(np.array([HOVER_ACTION, 0.0, 0.0, 0.0]), self._low, self._high)
         # Work buffers, reused by every solve.
         self._noise = np.empty((CONTROL_DIM, n))
-        self._controls = np.empty((h, CONTROL_DIM, n))
+        self._controls = np.zeros((h, CONTROL_DIM, n))  # zeros until the first solve
         self._costs = np.empty(n)
         self._sample_weights = np.empty(n)
         self._plan = np.empty((h, CONTROL_DIM))
@@ -199,8 +193,23 @@ class MPPI:
     # --- state ----------------------------------------------------------------
     @property
     def plan(self) -> np.ndarray:
-        """Current plan (horizon, 4), action units; row 0 was the last solve's output."""
+        """Current plan (horizon, 4), action units; row 0 was the last solve's output.
+
+        Assigning a (horizon, 4) array warm-starts the next :meth:`command` from it,
+        clipped to the control limits and taken as it is (no rows are dropped as
+        applied); :meth:`feedback_command` then needs a solve first.
+        """
         return self._nominal.copy()
+
+    @plan.setter
+    def plan(self, value: np.ndarray) -> None:
+        value = np.asarray(value, dtype=float)
+        if value.shape != self._nominal.shape or not np.all(np.isfinite(value)):
+            raise ValueError(f"plan has shape {value.shape}; expected finite values of shape "
+                             f"{self._nominal.shape} (horizon, 4)")
+        self._nominal[:] = np.clip(value, self._low, self._high)
+        self._plan_index = -1
+        self._gain = None
 
     @property
     def feedback_gain(self) -> np.ndarray | None:
@@ -217,6 +226,11 @@ class MPPI:
     def sample_weights(self) -> np.ndarray:
         """Softmax weights (num_samples,) of the last solve."""
         return self._sample_weights.copy()
+
+    @property
+    def sampled_controls(self) -> np.ndarray:
+        """Clipped sampled controls (horizon, 4, num_samples) of the last solve; sample 0 is the plan."""
+        return self._controls.copy()
 
     def reset(self, seed: int | None = None) -> None:
         """Forget the plan, the thrust estimate and the gain; reseed if ``seed`` is given."""
@@ -315,8 +329,7 @@ class MPPI:
         if state.shape not in ((13,), (14,)):
             raise ValueError(f"state has shape {state.shape}; expected (13,) or (14,)")
         if not self._fresh:
-            t_cmd = spec.MAX_COLLECTIVE_THRUST * 0.5 * (self._u_prev[0] + 1.0)
-            self._thrust = t_cmd + self._params[kern.P_THRUST_ALPHA] * (self._thrust - t_cmd)
+            self._thrust = lagged_thrust(self._thrust, self._u_prev[0], self._params[kern.P_THRUST_ALPHA])
         self._fresh = False
         x0 = self._x0
         x0[:13] = state[:13]

@@ -80,8 +80,16 @@ def _splitmix64(z):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
-def step(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, th, u0, u1, u2, u3, prm):
-    """One model step on scalars (numba only); returns the next state as a 14-tuple."""
+def _forward(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, th, u0, u1, u2, u3, prm):
+    """The one implementation of the model step (numba only).
+
+    Returns ``(next_state, terms)``: the next state as a 14-tuple, and the
+    intermediates :func:`step_vjp` linearizes about, ``terms = (th1, mx, my, mz,
+    inv_n, bx, by, bz, rx, ry, rz, speed)`` (new thrust; half-step rotation
+    vector ``m``; ``1 / |q~|``; body z ``b`` in the world; air-relative velocity
+    ``r``; ``|r|``). :func:`step` drops the terms, and after inlining the
+    compiler drops their arithmetic, so the rollouts pay nothing for them.
+    """
     dt = prm[P_DT]
     t_cmd = prm[P_MAX_THRUST] * 0.5 * (u0 + 1.0)
     th1 = t_cmd + prm[P_THRUST_ALPHA] * (th - t_cmd)
@@ -106,15 +114,24 @@ def step(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, th, u0, u1, u2, u3,
     rx = vx - prm[P_WIND]
     ry = vy - prm[P_WIND + 1]
     rz = vz - prm[P_WIND + 2]
-    drag = prm[P_DRAG_LINEAR] + prm[P_DRAG_QUADRATIC] * math.sqrt(rx * rx + ry * ry + rz * rz)
+    speed = math.sqrt(rx * rx + ry * ry + rz * rz)
+    drag = prm[P_DRAG_LINEAR] + prm[P_DRAG_QUADRATIC] * speed
     inv_m = 1.0 / prm[P_MASS]
     vx1 = vx + dt * inv_m * (th1 * bx - drag * rx + prm[P_FORCE])
     vy1 = vy + dt * inv_m * (th1 * by - drag * ry + prm[P_FORCE + 1])
     vz1 = vz + dt * (inv_m * (th1 * bz - drag * rz + prm[P_FORCE + 2]) - prm[P_GRAVITY])
-    return (
+    state = (
         px + dt * vx1, py + dt * vy1, pz + dt * vz1, vx1, vy1, vz1,
         qw1, qx1, qy1, qz1, wx1, wy1, wz1, th1,
     )  # fmt: skip
+    return state, (th1, mx, my, mz, inv_n, bx, by, bz, rx, ry, rz, speed)
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def step(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, th, u0, u1, u2, u3, prm):
+    """One model step on scalars (numba only); returns the next state as a 14-tuple."""
+    state, _ = _forward(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, th, u0, u1, u2, u3, prm)
+    return state
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
@@ -124,28 +141,15 @@ def step_vjp(x, u, prm, adj_out, adj_in):
     ar = prm[P_RATE_ALPHA]
     h = 0.25 * dt
     qw, qx, qy, qz = x[6], x[7], x[8], x[9]
-    # Forward intermediates.
-    t_cmd = prm[P_MAX_THRUST] * 0.5 * (u[0] + 1.0)
-    th1 = t_cmd + prm[P_THRUST_ALPHA] * (x[13] - t_cmd)
-    cx = u[1] * prm[P_MAX_RATES]
-    cy = u[2] * prm[P_MAX_RATES + 1]
-    cz = u[3] * prm[P_MAX_RATES + 2]
-    mx = h * (x[10] + cx + ar * (x[10] - cx))
-    my = h * (x[11] + cy + ar * (x[11] - cy))
-    mz = h * (x[12] + cz + ar * (x[12] - cz))
-    tw = qw - qx * mx - qy * my - qz * mz
-    tx = qx + qw * mx + qy * mz - qz * my
-    ty = qy + qw * my - qx * mz + qz * mx
-    tz = qz + qw * mz + qx * my - qy * mx
-    inv_n = 1.0 / math.sqrt(tw * tw + tx * tx + ty * ty + tz * tz)
-    qw1, qx1, qy1, qz1 = tw * inv_n, tx * inv_n, ty * inv_n, tz * inv_n
-    bx = 2.0 * (qx1 * qz1 + qw1 * qy1)
-    by = 2.0 * (qy1 * qz1 - qw1 * qx1)
-    bz = 1.0 - 2.0 * (qx1 * qx1 + qy1 * qy1)
-    rx = x[3] - prm[P_WIND]
-    ry = x[4] - prm[P_WIND + 1]
-    rz = x[5] - prm[P_WIND + 2]
-    speed = math.sqrt(rx * rx + ry * ry + rz * rz) + 1e-12
+    nxt, terms = _forward(
+        x[0], x[1], x[2], x[3], x[4], x[5], qw, qx, qy, qz, x[10], x[11], x[12], x[13],
+        u[0], u[1], u[2], u[3], prm,
+    )  # fmt: skip
+    qw1, qx1, qy1, qz1 = nxt[6], nxt[7], nxt[8], nxt[9]
+    th1, mx, my, mz, inv_n, bx, by, bz, rx, ry, rz, speed = terms
+    # d|r|/dr = r / |r| below: finite at zero airspeed. (drag takes the 1e-12 too, as it always
+    # has: a 1e-12 relative change, kept so that the gains stay bit-identical.)
+    speed += 1e-12
     c2 = prm[P_DRAG_QUADRATIC]
     drag = prm[P_DRAG_LINEAR] + c2 * speed
     inv_m = 1.0 / prm[P_MASS]

@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from skygrip_agents import mppi_kernels as kern
+
 from skygrip_env import robot_spec as spec
 
 STATE_DIM = kern.STATE_DIM
@@ -58,6 +58,19 @@ def model_params(
     if external_force is not None:
         params[kern.P_FORCE : kern.P_FORCE + 3] = external_force
     return params
+
+
+def lagged_thrust(thrust: float, u0: float, alpha: float) -> float:
+    """Collective thrust (N) one step after ``thrust`` under the thrust action ``u0`` in [-1, 1].
+
+    The motor lag of :func:`skygrip_agents.mppi_kernels.step` (``alpha`` =
+    ``exp(-dt / ROTOR_TIME_CONSTANT)``, ``params[P_THRUST_ALPHA]``), for the
+    thrust estimates kept in Python (the planner's, the disturbance observer's).
+    It is written out here rather than called from the kernel because the
+    kernel is compiled with fastmath (its result may differ in the last bit).
+    """
+    t_cmd = spec.MAX_COLLECTIVE_THRUST * 0.5 * (u0 + 1.0)
+    return t_cmd + alpha * (thrust - t_cmd)
 
 
 class QuadModel:

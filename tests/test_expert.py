@@ -5,10 +5,12 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from skygrip_agents import ExpertAgent, ExpertSettings, settings_for_env
+from skygrip_agents.observer import DisturbanceObserver
+from skygrip_agents.quad_model import HOVER_ACTION, QuadModel
 
 import skygrip_env
-from skygrip_agents import ExpertAgent, ExpertSettings
-from skygrip_env.errors import ConfigError
+from skygrip_env import ConfigError
 
 
 def _run(env_id: str, seed: int, **env_kwargs):
@@ -147,3 +149,60 @@ def test_sb3_evaluate_policy_scores_the_expert():
         assert info["episode"]["l"] == length < 400
     with pytest.raises(ConfigError, match="batch of 2"):
         agent.predict(np.zeros((2, 32), dtype=np.float32))
+
+
+def test_perception_setting_is_checked_in_every_obs_mode():
+    with pytest.raises(ConfigError, match="perception"):
+        ExpertSettings(perception="clasical")
+    with pytest.raises(ConfigError, match="perception"):
+        ExpertAgent.for_env("SkyGrip-Align-v0", "state", perception="yolo")
+    assert ExpertSettings(perception="learned").perception == "learned"  # no torch needed to check it
+
+
+def test_for_env_applies_the_task_preset_then_the_overrides():
+    hover = settings_for_env("SkyGrip-Hover-v0")
+    assert hover.free_space_target
+    assert hover.fixed_target == (tuple(skygrip_env.HOVER_TARGET), tuple(skygrip_env.HOVER_NORMAL))
+    assert settings_for_env("SkyGrip-Align-v0") == ExpertSettings()
+    assert not settings_for_env("SkyGrip-Hover-v0", free_space_target=False).free_space_target
+    agent = ExpertAgent.for_env("SkyGrip-Hover-v0", solve_every=2)
+    assert agent.settings.solve_every == 2 and agent.settings.free_space_target
+    with pytest.raises(ConfigError, match="bogus.*typo|typo.*bogus"):
+        ExpertAgent.for_env("SkyGrip-Align-v0", bogus=1, typo=2)
+
+
+def test_disturbance_observer_finds_a_constant_force():
+    force = np.array([0.8, -0.5, 0.3])  # N, world
+    plant, observer = QuadModel(0.02), DisturbanceObserver(0.02, gain=0.3, max_force=4.0)
+    x = QuadModel.hover_state((0.0, 0.0, 1.0))
+    u = np.array([HOVER_ACTION, 0.0, 0.0, 0.0])
+    for _ in range(60):
+        estimate = observer.update(x[:13])
+        observer.record(x[:13], u)
+        x = plant.step(x, u, external_force=force)
+    np.testing.assert_allclose(estimate, force, atol=1e-3)
+    np.testing.assert_allclose(DisturbanceObserver(0.02, 0.3, 0.5).update(x[:13]), 0.0)  # no step yet
+    observer.reset()
+    np.testing.assert_array_equal(observer.force, np.zeros(3))
+
+
+def test_agents_use_only_the_public_env_api():
+    """agents/ imports skygrip_env's public names only: no submodules, no underscored names."""
+    import ast
+    from pathlib import Path
+
+    import skygrip_agents
+
+    root = Path(skygrip_agents.__file__).parent
+    problems = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, ast.ImportFrom) and node.module and node.module.startswith("skygrip_env"):
+                if node.module != "skygrip_env":
+                    problems.append(f"{path.name}: from {node.module} import ...")
+                problems += [f"{path.name}: {a.name} is not in skygrip_env.__all__" for a in node.names
+                             if a.name not in skygrip_env.__all__]
+            elif isinstance(node, ast.Import):
+                problems += [f"{path.name}: import {a.name}" for a in node.names
+                             if a.name.startswith("skygrip_env.")]
+    assert not problems, problems

@@ -7,7 +7,6 @@ import dataclasses
 import math
 
 import pytest
-
 from skygrip_agents.fsm import (
     FSMConfig,
     FSMConfigError,
@@ -19,7 +18,8 @@ from skygrip_agents.fsm import (
     Transition,
     transition,
 )
-from skygrip_env.errors import SkyGripError
+
+from skygrip_env import SkyGripError
 
 CFG = FSMConfig()
 

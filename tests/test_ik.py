@@ -7,9 +7,9 @@ import time
 
 import numpy as np
 import pytest
-
 from skygrip_agents import ik
-from skygrip_env import robot_spec
+
+from skygrip_env import quat_to_mat, robot_spec
 
 Q_LO, Q_HI = robot_spec.JOINT_RANGE
 EE_X = robot_spec.ARM_BASE[0] + robot_spec.EE_OFFSET[0]
@@ -185,7 +185,7 @@ def test_split_target_puts_ee_on_target_for_level_uav(yaw, q_nominal):
     target = np.array([1.2, -0.7, 1.4])
     uav_pos, q_des = ik.split_target(target, yaw, q_nominal=q_nominal)
     np.testing.assert_array_equal(q_des, q_nominal)
-    R_wb = ik.rotation_from_quat([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
+    R_wb = quat_to_mat([math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)])
     np.testing.assert_allclose(uav_pos + R_wb @ ik.forward_kinematics(q_des), target, atol=1e-12)
     # The level UAV at that pose needs no arm correction.
     q_corr = ik.arm_correction(target, uav_pos, [math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)], q_des)
@@ -206,22 +206,23 @@ def test_arm_correction_with_tilted_uav_reaches_target(seed):
         quat = _random_quat(rng, max_tilt=0.3)
         uav_pos = rng.uniform(-2.0, 2.0, 3)
         q_true = rng.uniform(Q_LO, Q_HI, 2)
-        R_wb = ik.rotation_from_quat(quat)
+        R_wb = quat_to_mat(quat)
         target = uav_pos + R_wb @ ik.forward_kinematics(q_true)
         q = ik.arm_correction(target, uav_pos, quat, q_ref=q_true)
         assert np.all(np.abs(q) <= Q_HI)
         np.testing.assert_allclose(uav_pos + R_wb @ ik.forward_kinematics(q), target, atol=1e-9)
 
 
-def test_rotation_from_quat_is_orthonormal_and_normalizes():
+def test_attitude_matrix_is_orthonormal_and_normalizes():
+    """The IK's body -> world rotation (skygrip_env.quat_to_mat) in its frame convention."""
     rng = np.random.default_rng(0)
     for _ in range(20):
         quat = _random_quat(rng, max_tilt=1.0)
-        R = ik.rotation_from_quat(3.0 * quat)
+        R = quat_to_mat(3.0 * quat)
         np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-12)
         assert np.linalg.det(R) == pytest.approx(1.0)
     # 90 deg about z maps body x to world y.
-    R = ik.rotation_from_quat([math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)])
+    R = quat_to_mat([math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)])
     np.testing.assert_allclose(R @ [1, 0, 0], [0, 1, 0], atol=1e-12)
 
 

@@ -8,18 +8,20 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-
-import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
 from skygrip_agents import ik
 
+import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
+from skygrip_env import quat_to_mat, state_layout
+
 _ENV_ID = "SkyGrip-Align-v0"
-_Q = slice(13, 15)
-_EE_POS = slice(17, 20)
+_LAYOUT = state_layout("state")
+_Q = _LAYOUT.arm_q
+_EE_POS = _LAYOUT.ee_pos
 
 
 def _predicted_ee(obs: np.ndarray, info: dict) -> np.ndarray:
     """``x_e = p_wb + R_wb @ p_arm(q)`` from the pose in ``info`` and q in ``obs``."""
-    R_wb = ik.rotation_from_quat(info["uav_quat"])
+    R_wb = quat_to_mat(info["uav_quat"])
     return np.asarray(info["uav_pos"]) + R_wb @ ik.forward_kinematics(obs[_Q])
 
 

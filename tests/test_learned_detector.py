@@ -10,8 +10,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pytest
 import torch  # a test dependency (make test installs it): missing torch must fail, not skip
-
-import skygrip_env  # noqa: E402,F401  (registers the SkyGrip-* ids)
 from skygrip_agents.perception import DetectorUnavailableError, Perception, localize, make_detector, project  # noqa: E402
 from skygrip_agents.perception.learned import (  # noqa: E402
     INPUT_SIZE,
@@ -22,9 +20,13 @@ from skygrip_agents.perception.learned import (  # noqa: E402
     LearnedDetector,
     fold_batch_norm,
 )
-from skygrip_env import CameraRig  # noqa: E402
+
+import skygrip_env  # noqa: E402,F401  (registers the SkyGrip-* ids)
+from skygrip_env import (
+    CameraRig,  # noqa: E402
+    ConfigError,  # noqa: E402
+)
 from skygrip_env import robot_spec as spec  # noqa: E402
-from skygrip_env.errors import ConfigError  # noqa: E402
 
 _W, _H = 160, 120
 _K = spec.camera_intrinsics(_W, _H)

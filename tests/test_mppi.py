@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 import pytest
-
 from skygrip_agents import mppi_kernels as kern
 from skygrip_agents.mppi import MPPI, MPPIConfigError, MPPICost, MPPISettings
 from skygrip_agents.quad_model import HOVER_ACTION, QuadModel, model_params
@@ -66,7 +65,7 @@ def test_same_seed_same_controls_and_limits_respected() -> None:
         for _ in range(5):
             u = mppi.command(x, far)
             assert np.all(u >= -1.0) and np.all(u <= np.array(settings.control_high))
-            controls = mppi._controls
+            controls = mppi.sampled_controls
             assert controls.min() >= -1.0 and controls.max() <= 0.3
 
 
@@ -74,7 +73,7 @@ def test_warm_start_shifts_the_plan() -> None:
     mppi = MPPI(MPPISettings(num_samples=128, horizon=10, noise_std=(0.0, 0.0, 0.0, 0.0)))
     np.testing.assert_allclose(mppi.plan, np.tile([HOVER_ACTION, 0, 0, 0], (10, 1)))
     ramp = np.linspace(-0.5, 0.5, 40).reshape(10, 4)
-    mppi._nominal[:] = ramp  # with zero noise the solve returns its nominal
+    mppi.plan = ramp  # with zero noise the solve returns its nominal
     x = QuadModel.hover_state(GOAL)
     mppi.command(x, GOAL)
     first = mppi.plan
@@ -186,6 +185,16 @@ def test_cost_validation_names_the_weight() -> None:
         MPPICost(tilt=-1.0)
     with pytest.raises(ValueError):  # MPPIConfigError is a ValueError
         MPPICost(position=float("nan"))
+
+
+def test_plan_setter_checks_the_shape_and_clips() -> None:
+    mppi = MPPI(MPPISettings(num_samples=16, horizon=4, control_high=(0.5, 1.0, 1.0, 1.0)))
+    mppi.plan = np.full((4, 4), 0.8)
+    np.testing.assert_allclose(mppi.plan[:, 0], 0.5)
+    with pytest.raises(ValueError, match="plan"):
+        mppi.plan = np.zeros((3, 4))
+    with pytest.raises(RuntimeError, match="command"):  # a given plan is no solve
+        mppi.feedback_command(np.zeros(13))
 
 
 def test_state_shape_is_checked() -> None:

@@ -10,8 +10,6 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 import pytest
-
-import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
 from skygrip_agents.perception import (
     ClassicalDetector,
     ClassicalDetectorSettings,
@@ -29,9 +27,10 @@ from skygrip_agents.perception import (
     robust_depth,
 )
 from skygrip_agents.perception.detection import Detection
-from skygrip_env import CameraRig
+
+import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
+from skygrip_env import CameraRig, ConfigError
 from skygrip_env import robot_spec as spec
-from skygrip_env.errors import ConfigError
 
 _W, _H = 160, 120
 _K = spec.camera_intrinsics(_W, _H)

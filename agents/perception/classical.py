@@ -27,9 +27,10 @@ import math
 
 import cv2
 import numpy as np
-
 from skygrip_agents.perception.detection import Detection, Detector
-from skygrip_env.errors import ConfigError, check_range
+from skygrip_agents.validation import above, check_real
+
+from skygrip_env import ConfigError, check_int, check_range
 
 
 @dataclasses.dataclass(frozen=True)
@@ -71,36 +72,31 @@ class ClassicalDetectorSettings:
 
     def __post_init__(self) -> None:
         for name in ("petal_hue", "disc_hue"):
-            _check_interval(name, getattr(self, name), 0, 180)
-        _check_interval("disc_value", self.disc_value, 0, 255)
+            _check_int_pair(name, getattr(self, name), 0, 180)
+        _check_int_pair("disc_value", self.disc_value, 0, 255)
         for name in ("petal_min_saturation", "petal_min_value", "disc_min_saturation"):
-            _check_int(name, getattr(self, name), 0, 255)
-        _check_int("min_disc_area", self.min_disc_area, 1, 10**6)
-        _check_int("ring_samples", self.ring_samples, 8, 360)
+            check_int(name, getattr(self, name), 0, 255)
+        check_int("min_disc_area", self.min_disc_area, 1, 10**6)
+        check_int("ring_samples", self.ring_samples, 8, 360)
         check_range("max_disc_area_fraction", self.max_disc_area_fraction, 1e-4, 1.0)
         check_range("min_axis_ratio", self.min_axis_ratio, 0.0, 1.0)
         check_range("ring_margin", self.ring_margin, 0.0, 5.0)
         for name in ("min_ring_coverage", "min_ring_in_image", "min_score"):
             check_range(name, getattr(self, name), 0.0, 1.0)
         scales = self.ring_scales
-        if not isinstance(scales, tuple) or not scales or not all(
-                isinstance(s, (int, float)) and 1.0 < s <= 2.4 for s in scales):
-            raise ConfigError(
-                f"ring_scales={scales!r} is not allowed; give a non-empty tuple of disc radii in (1, 2.4]")
+        if not isinstance(scales, tuple) or not scales:
+            raise ConfigError(f"ring_scales={scales!r} is not allowed; give a non-empty tuple of disc radii")
+        for i, scale in enumerate(scales):
+            # Past the disc's edge (> 1) and inside the petals (<= 2.4 disc radii).
+            check_real(f"ring_scales[{i}]", scale, above(1.0), 2.4)
 
 
-def _check_int(name: str, value: object, low: int, high: int) -> None:
-    if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not low <= value <= high:
-        raise ConfigError(f"{name}={value!r} is not allowed; give an integer in [{low}, {high}]")
-
-
-def _check_interval(name: str, value: object, low: int, high: int) -> None:
-    ok = (isinstance(value, tuple) and len(value) == 2
-          and all(isinstance(x, (int, np.integer)) and not isinstance(x, bool) for x in value)
-          and low <= value[0] <= value[1] <= high)
-    if not ok:
-        raise ConfigError(
-            f"{name}={value!r} is not allowed; give (low, high) integers with {low} <= low <= high <= {high}")
+def _check_int_pair(name: str, value: object, low: int, high: int) -> None:
+    """``value`` is a (low, high) tuple of integers with ``low <= value[0] <= value[1] <= high``."""
+    if not (isinstance(value, tuple) and len(value) == 2):
+        raise ConfigError(f"{name}={value!r} is not allowed; give (low, high) integers in [{low}, {high}]")
+    check_int(f"{name}[0]", value[0], low, high)
+    check_int(f"{name}[1]", value[1], value[0], high)
 
 
 class ClassicalDetector(Detector):

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from skygrip_env.errors import ConfigError
+from skygrip_env import ConfigError, check_choice
 
 #: Detector kinds ``make_detector`` knows: kind -> "module:Class".
 DETECTOR_KINDS = {
@@ -75,12 +75,11 @@ def make_detector(kind: str = "classical", **settings: Any) -> Detector:
     """Build a detector by name: ``"classical"`` (OpenCV) or ``"learned"``.
 
     ``settings`` go to the detector's constructor. Raises
-    :class:`~skygrip_env.errors.ConfigError` for an unknown kind and
+    :class:`~skygrip_env.ConfigError` for an unknown kind and
     :class:`DetectorUnavailableError` when the kind's module (or its weights,
     as the module reports) is missing.
     """
-    if kind not in DETECTOR_KINDS:
-        raise ConfigError(f"detector={kind!r} is not allowed; choose one of {list(DETECTOR_KINDS)}")
+    check_choice("detector", kind, DETECTOR_KINDS)
     module_name, class_name = DETECTOR_KINDS[kind].split(":")
     try:
         module = importlib.import_module(module_name)

@@ -30,9 +30,9 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-
 from skygrip_agents.perception.localization import FlowerObservation
-from skygrip_env.errors import ConfigError, check_choice, check_range
+
+from skygrip_env import ConfigError, check_bool, check_choice, check_int, check_range
 
 SELECTIONS = ("confidence", "nearest")
 
@@ -85,11 +85,8 @@ class TrackerSettings:
         check_range("recency_time", self.recency_time, 1e-3, 1e6)
         check_range("sigma_ref", self.sigma_ref, 1e-5, 10.0)
         for name in ("max_rejections", "min_hits"):
-            value = getattr(self, name)
-            if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 1 <= value <= 10**6:
-                raise ConfigError(f"{name}={value!r} is not allowed; give an integer >= 1")
-        if not isinstance(self.use_horizontal_normal, (bool, np.bool_)):
-            raise ConfigError(f"use_horizontal_normal={self.use_horizontal_normal!r} must be True or False")
+            check_int(name, getattr(self, name), 1, 10**6)
+        check_bool("use_horizontal_normal", self.use_horizontal_normal)
         check_choice("selection", self.selection, SELECTIONS)
 
 

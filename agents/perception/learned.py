@@ -37,10 +37,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
+from skygrip_agents.perception.detection import Detection, Detector, DetectorUnavailableError
 from torch import nn
 
-from skygrip_agents.perception.detection import Detection, Detector, DetectorUnavailableError
-from skygrip_env.errors import ConfigError, check_range
+from skygrip_env import ConfigError, check_int, check_range
 
 #: Network input size (width, height), px.
 INPUT_SIZE = (160, 120)
@@ -173,10 +173,7 @@ class LearnedDetector(Detector):
     def __init__(self, weights: str | Path | None = None, score_threshold: float = 0.5,
                  max_detections: int = 8, device: str = "cpu") -> None:
         self.score_threshold = check_range("score_threshold", score_threshold, 1e-3, 1.0 - 1e-3)
-        if not isinstance(max_detections, (int, np.integer)) or isinstance(max_detections, bool) \
-                or not 1 <= max_detections <= 64:
-            raise ConfigError(f"max_detections={max_detections!r} is not allowed; give an integer in [1, 64]")
-        self.max_detections = int(max_detections)
+        self.max_detections = check_int("max_detections", max_detections, 1, 64)
         try:
             self.device = torch.device(device)
         except (RuntimeError, TypeError) as exc:

@@ -2,8 +2,9 @@
 
 Frames (``T_ab`` maps b-coordinates to a-coordinates):
 
-* world ``w``: z up; the UAV pose ``(p_wb, q_wb)`` is read from the rgbd
-  observation's ``state`` (``uav_pos`` 0:3, ``uav_quat`` wxyz 3:7, arm ``q`` 13:15);
+* world ``w``: z up; the UAV pose ``(p_wb, q_wb)`` and the arm angles ``q`` are read from
+  the observation's ``state`` (fields ``uav_pos``, ``uav_quat`` wxyz and ``arm_q`` of
+  :func:`skygrip_env.state_layout`; every obs mode has them at the same place);
 * body ``b``: FLU; the arm camera's pose in it, ``T_bc``, is the arm's forward
   kinematics :func:`skygrip_env.robot_spec.camera_pose_in_body`;
 * camera ``c``: MuJoCo's convention, looking along -z with +x right and +y up.
@@ -27,13 +28,14 @@ import dataclasses
 import math
 
 import numpy as np
-
 from skygrip_agents.perception.detection import Detection
-from skygrip_env import robot_spec as spec
-from skygrip_env.errors import ConfigError, check_range
-from skygrip_env.scene import DISC_FRACTION
+from skygrip_agents.validation import check_real
 
-_UAV_POS, _UAV_QUAT, _ARM_Q = slice(0, 3), slice(3, 7), slice(13, 15)
+from skygrip_env import ConfigError, check_bool, check_int, check_range, quat_to_mat, scene, state_layout
+from skygrip_env import robot_spec as spec
+
+# The pose fields lead the state vector in every obs mode: the rgbd layout reads any of them.
+_LAYOUT = state_layout("rgbd")
 _MAD_TO_STD = 1.4826
 
 
@@ -107,32 +109,20 @@ class LocalizerSettings:
         check_range("face_tolerance", self.face_tolerance, 0.0, 0.1)
         check_range("refine_min_radius", self.refine_min_radius, 0.0, 1e4)
         offset = self.depth_sample_offset
-        if not (isinstance(offset, tuple) and len(offset) == 2
-                and all(isinstance(x, (int, float)) and 0.0 <= x <= 1.0 for x in offset)):
+        if not (isinstance(offset, tuple) and len(offset) == 2):
             raise ConfigError(f"depth_sample_offset={offset!r} is not allowed; give (du, dv) in [0, 1] px")
-        value = self.min_plane_points
-        if not isinstance(value, (int, np.integer)) or isinstance(value, bool) or not 3 <= value <= 10000:
-            raise ConfigError(f"min_plane_points={value!r} is not allowed; give an integer in [3, 10000]")
-        if not isinstance(self.area_weighted, (bool, np.bool_)):
-            raise ConfigError(f"area_weighted={self.area_weighted!r} must be True or False")
-
-
-def rotation_from_quat(quat_wxyz: np.ndarray) -> np.ndarray:
-    """Rotation matrix (3, 3) of a quaternion (w, x, y, z); normalized first."""
-    w, x, y, z = np.asarray(quat_wxyz, dtype=float) / np.linalg.norm(quat_wxyz)
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
+        for i, x in enumerate(offset):
+            check_real(f"depth_sample_offset[{i}]", x, 0.0, 1.0)
+        check_int("min_plane_points", self.min_plane_points, 3, 10000)
+        check_bool("area_weighted", self.area_weighted)
 
 
 def camera_pose_in_world(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(p_wc, R_wc)`` of the arm camera (MuJoCo camera axes) from an rgbd ``state`` (26,)."""
+    """``(p_wc, R_wc)`` of the arm camera (MuJoCo camera axes) from an observation's ``state``."""
     state = np.asarray(state, dtype=float)
-    r_wb = rotation_from_quat(state[_UAV_QUAT])
-    p_bc, r_bc = spec.camera_pose_in_body(state[_ARM_Q])
-    return state[_UAV_POS] + r_wb @ p_bc, r_wb @ r_bc
+    r_wb = quat_to_mat(state[_LAYOUT.uav_quat])
+    p_bc, r_bc = spec.camera_pose_in_body(state[_LAYOUT.arm_q])
+    return state[_LAYOUT.uav_pos] + r_wb @ p_bc, r_wb @ r_bc
 
 
 def deproject_camera(u: np.ndarray, v: np.ndarray, depth: np.ndarray, K: np.ndarray) -> np.ndarray:
@@ -300,7 +290,7 @@ def _fit_normal(det: Detection, depth: np.ndarray, z_disc: float, disc_radius: f
     rows, cols = _ellipse_pixels(det, s.head_scale, depth.shape)
     z = depth[rows, cols].astype(float)
     # Keep the head: within a head radius (plus noise) of the disc's depth; drops the background.
-    head_radius = disc_radius / DISC_FRACTION
+    head_radius = disc_radius / scene.DISC_FRACTION
     keep = (z > 0.0) & (np.abs(z - z_disc) <= 1.1 * head_radius + 0.01 * z_disc * z_disc + 0.005)
     if keep.sum() < s.min_plane_points:
         return towards_camera, False

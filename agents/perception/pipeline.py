@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-
 from skygrip_agents.perception.detection import Detector, make_detector
 from skygrip_agents.perception.fusion import TargetTracker, TrackedFlower, TrackerSettings
 from skygrip_agents.perception.localization import FlowerObservation, LocalizerSettings, localize
+
+from skygrip_env import ConfigError, check_int, state_layout
 from skygrip_env import robot_spec as spec
-from skygrip_env.errors import ConfigError
+
+_UAV_POS = state_layout("rgbd").uav_pos
 
 
 class Perception:
@@ -78,7 +80,7 @@ class Perception:
                 observations.append(seen)
         self.observations = observations
         self.tracker.update(observations, t)
-        self.target = self._select(np.asarray(state[0:3], dtype=float))
+        self.target = self._select(np.asarray(state[_UAV_POS], dtype=float))
         return self.target
 
     def _intrinsics(self, shape: tuple[int, ...]) -> np.ndarray:
@@ -122,9 +124,7 @@ class Perception:
 
 
 def _check_size(size) -> tuple[int, int]:
-    ok = (isinstance(size, (tuple, list)) and len(size) == 2
-          and all(isinstance(x, (int, np.integer)) and not isinstance(x, bool) and 16 <= x <= 4096
-                  for x in size))
-    if not ok:
+    if not (isinstance(size, (tuple, list)) and len(size) == 2):
         raise ConfigError(f"image_size={size!r} is not allowed; give (width, height) integers in [16, 4096]")
-    return int(size[0]), int(size[1])
+    return check_int("image_size[0] (width)", size[0], 16, 4096), \
+        check_int("image_size[1] (height)", size[1], 16, 4096)

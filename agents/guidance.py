@@ -1,0 +1,174 @@
+"""Guidance: where the UAV should be for each mission mode, and a reference that walks there.
+
+World frame z up, SI units. For a target ``p_t`` (the point the end-effector
+must reach) facing along the unit normal ``n``:
+
+* the *standoff* ``p_des = p_t - R_z(psi) p_arm(0)`` with ``psi`` facing the
+  flower puts the end-effector on the target with the UAV level and the arm
+  straight (:func:`skygrip_env.standoff_uav_pos`; the paper's
+  ``p_des = p_target + d_offset``);
+* the *pre-standoff* point ``p_des + approach_offset n`` is where APPROACH
+  aims first, so the final approach runs straight in along ``-n``;
+* the *flower point* ``p_t - standoff n`` is the flower's surface, from which
+  the clearances of the UAV and of the end-effector are measured.
+
+:class:`Guidance` turns the FSM's mode into a goal pose (a scan in SEARCH, a
+back-off in RECOVER) and the goal into a rate-limited reference for MPPI; it
+also measures the FSM's inputs from the same geometry.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from skygrip_agents.fsm import FSMInputs, Mode
+from skygrip_agents.settings import ExpertSettings
+
+from skygrip_env import facing_yaw, standoff_uav_pos, yaw_of_quat
+
+__all__ = ["Guidance", "Standoff", "Target"]
+
+
+@dataclass
+class Target:
+    """The end-effector's target as the expert knows it (observed, fixed or perceived).
+
+    Attributes:
+        position: the point the end-effector must reach, world, m (``standoff`` in front of
+            the flower's pollination point).
+        normal: the flower's facing normal, world, unit.
+        confidence: in [0, 1]; 1 for an observed or known target.
+        time_since_seen: s since perception last saw it; 0 for an observed or known target.
+    """
+
+    position: np.ndarray
+    normal: np.ndarray
+    confidence: float = 1.0
+    time_since_seen: float = 0.0
+
+
+@dataclass(frozen=True)
+class Standoff:
+    """The standoff geometry of one target (see the module docstring); world frame, m, rad."""
+
+    yaw: float  # rad, heading that faces the flower
+    uav: np.ndarray  # p_des, m: UAV position that puts the end-effector on the target
+    normal: np.ndarray  # unit, the target's facing normal
+
+    @classmethod
+    def of(cls, target: Target) -> Standoff:
+        yaw = facing_yaw(target.normal)
+        return cls(yaw, standoff_uav_pos(target.position, yaw), target.normal)
+
+    def out(self, distance: float) -> np.ndarray:
+        """The point ``distance`` (m) out from the standoff along the normal."""
+        return self.uav + distance * self.normal
+
+
+class Guidance:
+    """Goal and reference for MPPI per FSM mode, and the FSM's measured inputs.
+
+    Args:
+        settings: the expert's settings (speeds, offsets, search altitude, ...).
+        control_dt: time between calls, s.
+    """
+
+    def __init__(self, settings: ExpertSettings, control_dt: float) -> None:
+        self.settings = settings
+        self.control_dt = float(control_dt)
+        self.reset()
+
+    def reset(self) -> None:
+        """Start a new episode: no scan heading, the reference restarts at the UAV."""
+        self._search_yaw: float | None = None  # rad, the scan's heading in SEARCH
+        self._ref: np.ndarray | None = None  # m, world
+
+    # ------------------------------------------------------------------ FSM inputs
+    def fsm_inputs(self, t: float, target: Target | None, p: np.ndarray, v: np.ndarray,
+                   ee: np.ndarray) -> FSMInputs:
+        """The FSM's inputs at time ``t`` (s) from the UAV position ``p`` (m), velocity ``v``
+        (m/s) and end-effector position ``ee`` (m), world frame."""
+        if target is None:
+            return FSMInputs(t=t, uav_speed=float(np.linalg.norm(v)))
+        s = self.settings
+        standoff = Standoff.of(target)
+        pre = standoff.out(s.approach_offset)
+        flower_point = target.position - s.standoff * target.normal
+        return FSMInputs(
+            t=t,
+            target_known=True,
+            target_confidence=target.confidence,
+            time_since_seen=target.time_since_seen,
+            ee_error=float(np.linalg.norm(ee - target.position)),
+            # Either the pre-standoff point or the standoff counts as arrived: a UAV that
+            # starts in front of the flower goes to the standoff directly (see goal()).
+            uav_to_standoff=float(min(np.linalg.norm(p - pre), np.linalg.norm(p - standoff.uav))),
+            uav_speed=float(np.linalg.norm(v)),
+            body_clearance=self._clearance(p, flower_point, target.normal),
+            ee_clearance=self._clearance(ee, flower_point, target.normal),
+        )
+
+    def _clearance(self, point: np.ndarray, flower_point: np.ndarray, normal: np.ndarray) -> float:
+        """Distance (m) of ``point`` in front of the flower's disc plane (0 behind it)."""
+        if self.settings.free_space_target:
+            return math.inf
+        return max(0.0, float(np.dot(point - flower_point, normal)))
+
+    # ------------------------------------------------------------------ goal
+    def goal(self, mode: Mode, target: Target | None, p: np.ndarray,
+             quat: np.ndarray) -> tuple[np.ndarray, float]:
+        """Goal position (m, world) and heading (rad) for ``mode``, from the UAV's ``p`` and ``quat`` (wxyz).
+
+        SEARCH (or no target): turn on the spot at ``search_yaw_rate`` at
+        ``search_altitude``. APPROACH: the pre-standoff point (the standoff once
+        the UAV is in front of the flower and near it). RECOVER: ``recover_backoff``
+        out along the normal. ALIGN, HOLD, DONE: the standoff (``hold_backoff`` out).
+        """
+        s = self.settings
+        if target is None or mode == Mode.SEARCH:
+            if self._search_yaw is None:
+                self._search_yaw = yaw_of_quat(quat)
+            self._search_yaw += s.search_yaw_rate * self.control_dt
+            return np.array([p[0], p[1], s.search_altitude]), self._search_yaw
+        self._search_yaw = None
+        standoff = Standoff.of(target)
+        p_des = standoff.uav
+        if mode == Mode.APPROACH:
+            goal = standoff.out(s.approach_offset)
+            # Arriving from the front: keep the pre-standoff point while still far.
+            if np.linalg.norm(p - p_des) < s.approach_offset and np.dot(p - p_des, target.normal) > -0.02:
+                goal = p_des
+        elif mode == Mode.RECOVER:
+            goal = standoff.out(s.recover_backoff)
+        else:  # ALIGN, HOLD, DONE
+            goal = standoff.out(s.hold_backoff)
+        return goal, standoff.yaw
+
+    # ------------------------------------------------------------------ reference
+    def reference(self, mode: Mode, p: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rate-limited reference toward ``goal``: position (m) and velocity (m/s), world.
+
+        A goal that jumps (pre-standoff -> standoff) would make MPPI overshoot
+        into the flower; the reference walks there at ``align_speed`` instead
+        (``approach_speed`` in APPROACH and SEARCH), at most ``carrot_distance``
+        ahead of the UAV.
+        """
+        s = self.settings
+        if self._ref is None:
+            self._ref = p.copy()
+        speed = s.approach_speed if mode in (Mode.APPROACH, Mode.SEARCH) else s.align_speed
+        step = goal - self._ref
+        dist = float(np.linalg.norm(step))
+        max_step = speed * self.control_dt
+        if dist > max_step:
+            step *= max_step / dist
+            vel = step / self.control_dt
+        else:
+            vel = np.zeros(3)
+        self._ref = self._ref + step
+        lag = self._ref - p
+        if np.linalg.norm(lag) > s.carrot_distance:  # the UAV fell behind: pull the reference back
+            self._ref = p + lag * (s.carrot_distance / np.linalg.norm(lag))
+        return self._ref.copy(), vel

@@ -1,0 +1,124 @@
+"""Settings of the classical expert, and the per-task presets.
+
+:class:`ExpertSettings` holds every figure the expert uses (SI units, world
+frame); it is frozen and validated on construction. :data:`TASK_PRESETS` is the
+one place that says what a task changes in them, and :func:`settings_for_env`
+applies it::
+
+    settings = settings_for_env("SkyGrip-Hover-v0", solve_every=3)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from skygrip_agents.fsm import FSMConfig
+from skygrip_agents.mppi import MPPISettings
+from skygrip_agents.perception.detection import DETECTOR_KINDS
+
+from skygrip_env import (
+    HOVER_NORMAL,
+    HOVER_TARGET,
+    ConfigError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_range,
+)
+
+__all__ = ["TASK_PRESETS", "ExpertSettings", "preset_for_env", "settings_for_env"]
+
+
+@dataclass(frozen=True)
+class ExpertSettings:
+    """Settings of :class:`~skygrip_agents.ExpertAgent` (SI units, world frame)."""
+
+    mppi: MPPISettings = field(default_factory=MPPISettings)
+    # ALIGN starts at the pre-standoff point, approach_offset (+ arm) away from the target.
+    fsm: FSMConfig = field(default_factory=lambda: FSMConfig(align_recover_tol=0.6))
+    free_space_target: bool = False  # Hover: no flower behind the target, no clearance checks
+    # (position (m), unit normal) of a target known in advance (Hover's), used when the
+    # observation holds none (obs_mode="rgbd"); None: perceive it.
+    fixed_target: tuple[tuple[float, float, float], tuple[float, float, float]] | None = None
+    solve_every: int = 1  # MPPI solves every N steps; feedback / plan rows in between (N <= 1000)
+    standoff: float = 0.04  # m, env's target standoff: pollination point = target - standoff n
+    approach_offset: float = 0.3  # m, pre-standoff point out along the normal
+    carrot_distance: float = 0.8  # m, farthest the reference may run ahead of the UAV
+    approach_speed: float = 1.0  # m/s, reference speed toward the pre-standoff point
+    align_speed: float = 0.2  # m/s, reference speed in the final approach (no overshoot into the flower)
+    # External-force observer gain per step: 0.15 was slow in strong gusts, 0.6 noisy with state noise.
+    disturbance_gain: float = 0.3
+    max_disturbance: float = 4.0  # N
+    arm_integral_gain: float = 3.0  # 1/s, joint-error integrator
+    search_yaw_rate: float = 0.7  # rad/s
+    # The camera cannot tilt (the arm only rolls it), so SEARCH flies to a height whose
+    # +-29 deg vertical view covers the farm's flower heights (0.9-1.7 m) from 1 m away.
+    search_altitude: float = 1.55  # m, UAV height while searching
+    recover_backoff: float = 0.4  # m along the normal
+    # Holds this far out along the normal from the target: gusts push the UAV (and the
+    # end-effector, which the arm cannot move along body x) toward the flower.
+    hold_backoff: float = 0.0  # m
+    # Detector for obs_mode="rgbd" (a key of perception.DETECTOR_KINDS). Checked in every
+    # obs mode, so a typo fails at once rather than on the first camera run.
+    perception: str = "classical"
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mppi, MPPISettings):
+            raise ConfigError(f"mppi={self.mppi!r} must be an MPPISettings")
+        if not isinstance(self.fsm, FSMConfig):
+            raise ConfigError(f"fsm={self.fsm!r} must be an FSMConfig")
+        check_bool("free_space_target", self.free_space_target)
+        check_int("solve_every", self.solve_every, 1, 1000)
+        check_range("standoff", self.standoff, 0.0, 0.3)
+        check_range("approach_offset", self.approach_offset, 0.0, 2.0)
+        check_range("carrot_distance", self.carrot_distance, 0.05, 10.0)
+        check_range("approach_speed", self.approach_speed, 0.01, 5.0)
+        check_range("align_speed", self.align_speed, 0.01, 5.0)
+        check_range("disturbance_gain", self.disturbance_gain, 0.0, 1.0)
+        check_range("max_disturbance", self.max_disturbance, 0.0, 20.0)
+        check_range("arm_integral_gain", self.arm_integral_gain, 0.0, 100.0)
+        check_range("search_yaw_rate", self.search_yaw_rate, 0.0, 2.0)
+        check_range("search_altitude", self.search_altitude, 0.3, 2.8)
+        check_range("recover_backoff", self.recover_backoff, 0.0, 2.0)
+        check_range("hold_backoff", self.hold_backoff, 0.0, 0.04)
+        check_choice("perception", self.perception, DETECTOR_KINDS)
+
+
+#: What each task changes in :class:`ExpertSettings`, by env-id prefix (read-only).
+#: A task not listed here (or an empty id) runs on the defaults.
+TASK_PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType({
+    # Hover's target is a documented fixed point in free space: nothing to perceive (even
+    # in obs_mode="rgbd"), no flower behind it, so no clearance to keep.
+    "SkyGrip-Hover": MappingProxyType({
+        "free_space_target": True,
+        "fixed_target": (tuple(HOVER_TARGET), tuple(HOVER_NORMAL)),
+    }),
+    # Approach and Align perceive or observe a real flower: the defaults.
+    "SkyGrip-Approach": MappingProxyType({}),
+    "SkyGrip-Align": MappingProxyType({}),
+})
+
+
+def preset_for_env(env_id: str) -> dict[str, Any]:
+    """The :data:`TASK_PRESETS` entry whose prefix starts ``env_id`` (``{}`` if none)."""
+    for prefix, preset in TASK_PRESETS.items():
+        if env_id.startswith(prefix):
+            return dict(preset)
+    return {}
+
+
+def settings_for_env(env_id: str = "", **overrides: Any) -> ExpertSettings:
+    """:class:`ExpertSettings` for ``env_id``: its task preset, then ``overrides`` on top.
+
+    ``overrides`` are :class:`ExpertSettings` fields (e.g. ``solve_every=3``); unknown
+    names raise :class:`~skygrip_env.ConfigError` naming them.
+    """
+    valid = sorted(f.name for f in dataclasses.fields(ExpertSettings))
+    unknown = sorted(set(overrides) - set(valid))
+    if unknown:
+        raise ConfigError(f"unknown ExpertSettings field(s) {unknown}; valid fields: {valid}")
+    return ExpertSettings(**{**preset_for_env(env_id), **overrides})
