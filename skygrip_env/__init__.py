@@ -21,31 +21,40 @@ import os
 # unless the user picked a backend.
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import importlib
+
+# Light at import (numpy only): ids, errors, validators, figures, layout, geometry.
 from skygrip_env import robot_spec, scene
-from skygrip_env.core import ACTION_MODES, OBS_MODES, SkyGripEnv
+from skygrip_env.config import ACTION_MODES, HOVER_NORMAL, HOVER_TARGET, OBS_MODES
 from skygrip_env.episode import EpisodeStart, FlowerPose
-from skygrip_env.errors import (
-    ActionError,
-    ConfigError,
-    SkyGripError,
-    check_bool,
-    check_choice,
-    check_int,
-    check_range,
-)
-from skygrip_env.geometry import (
-    facing_yaw,
-    pollination_point,
-    quat_to_mat,
-    standoff_uav_pos,
-    yaw_of_quat,
-    yaw_quat,
-)
-from skygrip_env.ground_truth import CameraRig, flower_normal, flower_pollination_point, place_camera
+from skygrip_env.errors import ActionError, ConfigError, SkyGripError, check_bool, check_choice, check_int, \
+    check_range
+from skygrip_env.geometry import facing_yaw, pollination_point, quat_to_mat, standoff_uav_pos, yaw_of_quat, \
+    yaw_quat
 from skygrip_env.observation import ACTION_DIM, StateLayout, state_layout
 from skygrip_env.registration import ENV_IDS, register_envs
-from skygrip_env.rendering import Renderer
-from skygrip_env.tasks import HOVER_NORMAL, HOVER_TARGET, AlignEnv, ApproachEnv, HoverEnv
+
+# Loaded on first use (MuJoCo, dm_control, GL): agents that only read observations never pay for them.
+_LAZY = {
+    "SkyGripEnv": "skygrip_env.core",
+    "HoverEnv": "skygrip_env.tasks", "ApproachEnv": "skygrip_env.tasks", "AlignEnv": "skygrip_env.tasks",
+    "CameraRig": "skygrip_env.ground_truth", "place_camera": "skygrip_env.ground_truth",
+    "flower_pollination_point": "skygrip_env.ground_truth", "flower_normal": "skygrip_env.ground_truth",
+    "Renderer": "skygrip_env.rendering",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'skygrip_env' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __version__ = "0.1.0"
 __all__ = [

@@ -13,6 +13,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from skygrip_env.errors import ConfigError, check_bool, check_choice, check_int, check_range
 
 OBS_MODES = ("state", "rgbd", "goal")
@@ -20,6 +22,9 @@ ACTION_MODES = ("rates", "velocity", "motors")
 REWARD_TYPES = ("dense", "sparse")
 RENDER_MODES = ("rgb_array", "depth_array")
 MAX_FLOWERS = 4
+
+HOVER_TARGET = np.array([0.0, 0.0, 1.3])  # m, fixed end-effector point of the Hover task
+HOVER_NORMAL = np.array([-1.0, 0.0, 0.0])  # its documented facing normal (world)
 
 #: Defaults of the task-dependent arguments (signature default None); tasks override them.
 TASK_DEFAULTS: dict[str, Any] = {

@@ -24,10 +24,14 @@ from __future__ import annotations
 import dataclasses
 import functools
 
-import mujoco
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from skygrip_env.errors import ConfigError
+
+if TYPE_CHECKING:
+    import mujoco
 
 ACTION_DIM = 6
 ROOM_HALF = 3.0  # m

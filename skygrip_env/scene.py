@@ -29,7 +29,10 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
-from dm_control import mjcf
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # dm_control is imported where a model is built, not with the figures
+    from dm_control import mjcf
 
 from skygrip_env import robot_spec as spec
 
@@ -210,6 +213,8 @@ def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> tuple[float, ...]:
 
 def build_mjcf(options: SceneOptions = SceneOptions()) -> mjcf.RootElement:
     """The scene as a PyMJCF model (compile it with ``mjcf.Physics`` or ``to_xml_string``)."""
+    from dm_control import mjcf
+
     root = mjcf.from_path(_asset_path("farm.xml"))
     root.model = "skygrip"
     root.option.timestep = 0.002

@@ -11,6 +11,7 @@ import math
 import numpy as np
 
 from skygrip_env import config, scene
+from skygrip_env.config import HOVER_NORMAL, HOVER_TARGET
 from skygrip_env.core import SkyGripEnv
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import SkyGripError
@@ -22,8 +23,6 @@ FLOWER_REGION = (2.2, 2.0)
 START_REGION = (2.4, 2.25)
 HEAD_RADIUS_RANGE = (scene.HEAD_RADIUS_MIN, scene.HEAD_RADIUS_MAX)  # m (head diameter 0.15-0.30 m)
 DISC_HEIGHT_RANGE = (0.9, 1.7)  # m
-HOVER_TARGET = np.array([0.0, 0.0, 1.3])  # m, fixed end-effector point of the Hover task
-HOVER_NORMAL = np.array([-1.0, 0.0, 0.0])
 MIN_FLOWER_SPACING = 1.2  # m between disc centres (horizontal)
 
 

@@ -108,3 +108,19 @@ def test_gym_make_in_process_after_import():
                 assert env.spec.max_episode_steps > 0
             finally:
                 env.close()
+
+
+def test_agents_import_without_mujoco_or_dm_control():
+    """The expert reads observations only: importing it (and skygrip_env's API) loads no simulator."""
+    code = ("import sys, skygrip_env; from skygrip_agents import ExpertAgent; "
+            "ExpertAgent.for_env('SkyGrip-Align-v0'); "
+            "print(sorted(m for m in ('mujoco', 'dm_control', 'torch') if m in sys.modules))")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120,
+                            env={**os.environ, "MUJOCO_GL": "egl"})
+    assert result.returncode == 0, result.stderr[-2000:]
+    assert result.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_lazy_api_names_resolve():
+    for name in skygrip_env.__all__:
+        assert getattr(skygrip_env, name) is not None, name
