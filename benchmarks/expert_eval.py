@@ -11,25 +11,24 @@ wall time of ``ExpertAgent.act`` (FSM + MPPI + IK), one process pinned to one co
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
-import sys
 import time
 from pathlib import Path
 
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
-import evaluate  # noqa: E402
 import skygrip_env  # noqa: E402
 from skygrip_agents import ExpertAgent  # noqa: E402
+from skygrip_agents.baselines import PERCEPTIONS  # noqa: E402
+from skygrip_agents.cli import ArgumentParser, exit_on_error, parse_env_kwargs, positive_int  # noqa: E402
+from skygrip_agents.evaluation import run_episode, write_json  # noqa: E402
 from skygrip_agents.mppi import MPPISettings  # noqa: E402
+from skygrip_agents.statistics import summarize  # noqa: E402
 
 
 class _TimedAgent:
@@ -68,10 +67,10 @@ def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feed
     results = []
     start = time.perf_counter()
     for episode_seed in range(seed, seed + episodes):
-        result, _ = evaluate.run_episode(env, agent, episode_seed)
+        result, _ = run_episode(env, agent, episode_seed)
         results.append(result)
     wall = time.perf_counter() - start
-    summary = evaluate.summarize(env_id, "expert", seed, results, wall)
+    summary = summarize(env_id, "expert", seed, results, wall)
     step_ms = 1e3 * np.array(agent.times)
     summary["control_step_ms_median"] = float(np.median(step_ms))
     summary["control_step_ms_p90"] = float(np.percentile(step_ms, 90))
@@ -82,26 +81,28 @@ def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feed
 
 
 def main() -> None:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--episodes", type=int, default=200)
+    p = ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--episodes", type=positive_int, default=200)
     p.add_argument("--seed", type=int, default=100_000, help="first seed (report seeds: 100000 up)")
-    p.add_argument("--envs", nargs="*", default=list(skygrip_env.ENV_IDS))
+    p.add_argument("--envs", nargs="*", default=list(skygrip_env.ENV_IDS), choices=list(skygrip_env.ENV_IDS))
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     p.add_argument("--solve-every", type=int, default=1, help="MPPI solves every N agent steps")
     p.add_argument("--feedback", action="store_true", help="Feedback-MPPI between solves (else plan rows)")
-    p.add_argument("--perception", default="classical", help="detector in obs_mode=rgbd: classical | learned")
+    p.add_argument("--perception", default="classical", choices=PERCEPTIONS, help="detector in obs_mode=rgbd")
     p.add_argument("--json", type=Path, default=Path("benchmarks/results/expert_eval.json"))
     args = p.parse_args()
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
-    kwargs = evaluate.parse_env_kwargs(args.env_kwargs)
-    rows = [run(env_id, args.episodes, kwargs, args.solve_every, args.feedback, args.perception, args.seed)
-            for env_id in args.envs]
+    with exit_on_error():
+        kwargs = parse_env_kwargs(args.env_kwargs)
+        rows = [run(env_id, args.episodes, kwargs, args.solve_every, args.feedback, args.perception,
+                    args.seed) for env_id in args.envs]
     print(f"seeds {args.seed}..{args.seed + args.episodes - 1}, env kwargs {kwargs or 'default'}, "
           f"MPPI solve every {args.solve_every} step(s), feedback={'on' if args.feedback else 'off'}, "
           f"perception={args.perception} (rgbd only)")
     header = ("env", "obs", "episodes", "success", "Wilson 95%", "final err med", "p90", "t_success med",
-              "contact", "crash", "min clearance", "target est err med", "step ms med", "step ms p90", "x real time")
+              "contact", "crash", "min clearance", "target est err med", "step ms med", "step ms p90",
+              "x real time")
     print("| " + " | ".join(header) + " |")
     print("|" + "---|" * len(header))
     for s in rows:
@@ -114,15 +115,15 @@ def main() -> None:
             f"{100 * s['success_rate']:.1f}%", f"{100 * lo:.1f}-{100 * hi:.1f}%",
             f"{100 * s['ee_error_final_median_m']:.2f} cm", f"{100 * s['ee_error_final_p90_m']:.2f} cm",
             "-" if tts is None else f"{tts:.2f} s", f"{100 * s['flower_contact_rate']:.1f}%",
-            f"{100 * s['crash_rate']:.1f}%", f"{100 * s['ee_clearance_min_m']:.2f} cm", est, f"{s['control_step_ms_median']:.2f}",
+            f"{100 * s['crash_rate']:.1f}%", f"{100 * s['ee_clearance_min_m']:.2f} cm", est,
+            f"{s['control_step_ms_median']:.2f}",
             f"{s['control_step_ms_p90']:.2f}", f"{s['sim_seconds'] / s['wall_seconds']:.1f}",
         ]
         print("| " + " | ".join(str(c) for c in cells) + " |")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
     targets = {"success_rate": 0.99, "ee_error_final_median_m": 0.015, "control_step_ms_median": 3.0}
     if kwargs.get("obs_mode") == "rgbd":
         targets = {"success_rate": 0.95, "target_estimate_error_median_m": 0.02}
-    args.json.write_text(json.dumps({"targets": targets, "results": rows}, indent=2))
+    write_json(args.json, {"targets": targets, "results": rows})
     print(f"wrote {args.json}")
 
 

@@ -3,27 +3,45 @@
 from __future__ import annotations
 
 import math
+import runpy
+import subprocess
+import sys
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
 
-import evaluate
-import train
+from skygrip_agents.baselines import SB3Agent
+from skygrip_agents.evaluation import evaluate
+from skygrip_agents.training import load_hyperparams, parse_policy_kwargs, train
+from skygrip_env import ConfigError
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_hyperparams_merge_default_and_env_section():
-    params = train.load_hyperparams("ppo", "SkyGrip-Hover-v0")
+    params = load_hyperparams("ppo", "SkyGrip-Hover-v0")
     assert params["total_timesteps"] == 1_000_000  # env override
     assert params["n_steps"] == 256  # from default
-    assert train._eval_policy_kwargs("dict(net_arch=dict(pi=[8], vf=[8]), log_std_init=-1.0)") == {
+    assert parse_policy_kwargs("dict(net_arch=dict(pi=[8], vf=[8]), log_std_init=-1.0)") == {
         "net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -1.0}
 
 
 ENV = "SkyGrip-Hover-v0"
 TINY = ["--algo", "ppo", "--env", ENV, "--timesteps", "512", "--n-envs", "2", "--eval-freq", "256",
         "--eval-episodes", "1"]
+TINY_KWARGS = dict(timesteps=512, n_envs=2, eval_freq=256, eval_episodes=1)
+
+
+def _train_cli():
+    """train.py's ``main`` (the script run as a module that is not ``__main__``)."""
+    return runpy.run_path(str(ROOT / "train.py"), run_name="train_cli")["main"]
+
+
+def _score(agent: str) -> dict:
+    return evaluate(ENV, agent, episodes=1, seed=0).summary()
 # The summary JSON contract of evaluate.py (see tests/test_evaluate.py and the README).
 SUMMARY_KEYS = {"env", "agent", "episodes", "seed", "success_rate", "success_ci95", "ee_error_final_median_m",
                 "ee_error_final_p90_m", "time_to_success_median_s", "flower_contact_rate", "crash_rate",
@@ -56,13 +74,13 @@ def test_ppo_run_folder_and_evaluation(tmp_path):
     """A tiny PPO budget runs end to end; evaluate.py scores the saved model; a seed repeats a run."""
     from stable_baselines3 import PPO
 
-    run = train.main([*TINY, "--seed", "3", "--out", str(tmp_path)])
+    run = _train_cli()([*TINY, "--seed", "3", "--out", str(tmp_path)])  # the command line
     assert run == tmp_path / "ppo" / f"{ENV}_1"
     for name in ("model.zip", "best_model.zip", "evaluations.npz", "vecnormalize.pkl",
                  "vecnormalize_final.pkl", "config.yml", "args.yml"):
         assert (run / name).is_file(), name
     # config.yml: the shipped hyperparameters (default + env section) with the command line's overrides.
-    expected = train.load_hyperparams("ppo", ENV)
+    expected = load_hyperparams("ppo", ENV)
     expected.update(total_timesteps=512, n_envs=2)
     assert yaml.safe_load((run / "config.yml").read_text()) == expected
     args = yaml.safe_load((run / "args.yml").read_text())
@@ -83,15 +101,14 @@ def test_ppo_run_folder_and_evaluation(tmp_path):
     # Normalization statistics: from the training env (512 steps of it), each paired with its model.
     stats = _load_pickle(run / "vecnormalize_final.pkl")
     assert stats.obs_rms.mean.shape == final.observation_space.shape and stats.obs_rms.count >= 512
-    agent = evaluate.SB3Agent(str(run / "model.zip"))  # algorithm read from args.yml
+    agent = SB3Agent(str(run / "model.zip"))  # algorithm read from args.yml
     assert type(agent.model).__name__ == "PPO"
     np.testing.assert_array_equal(agent._normalize.obs_rms.mean, stats.obs_rms.mean)
     best_stats = _load_pickle(run / "vecnormalize.pkl")
-    np.testing.assert_array_equal(evaluate.SB3Agent(str(run / "best_model.zip"))._normalize.obs_rms.mean,
+    np.testing.assert_array_equal(SB3Agent(str(run / "best_model.zip"))._normalize.obs_rms.mean,
                                   best_stats.obs_rms.mean)
     # evaluate.py scores the saved model with the documented summary.
-    summary = evaluate.main(["--env", ENV, "--agent", f"sb3:{run / 'best_model.zip'}", "--episodes", "1",
-                             "--no-progress"])
+    summary = _score(f"sb3:{run / 'best_model.zip'}")
     assert SUMMARY_KEYS <= summary.keys()
     assert summary["env"] == ENV and summary["episodes"] == 1 and summary["seed"] == 0
     (episode,) = summary["per_episode"]
@@ -104,17 +121,16 @@ def test_ppo_run_folder_and_evaluation(tmp_path):
 
     # Seeded: the same command again (next run folder) trains the same weights and scores the same;
     # another seed trains other weights.
-    again = train.main([*TINY, "--seed", "3", "--out", str(tmp_path)])
+    again = train("ppo", ENV, seed=3, out=tmp_path, **TINY_KWARGS)  # the library
     assert again == tmp_path / "ppo" / f"{ENV}_2"
     assert _same_parameters(_parameters(run / "model.zip"), _parameters(again / "model.zip"))
     assert _same_parameters(_parameters(run / "best_model.zip"), _parameters(again / "best_model.zip"))
     np.testing.assert_array_equal(np.load(again / "evaluations.npz")["results"], evaluations["results"])
     np.testing.assert_array_equal(_load_pickle(again / "vecnormalize_final.pkl").obs_rms.mean,
                                   stats.obs_rms.mean)
-    repeat = evaluate.main(["--env", ENV, "--agent", f"sb3:{again / 'best_model.zip'}", "--episodes", "1",
-                            "--no-progress"])
+    repeat = _score(f"sb3:{again / 'best_model.zip'}")
     assert repeat["per_episode"][0]["ee_error_final_m"] == episode["ee_error_final_m"]
-    other = train.main([*TINY, "--seed", "4", "--out", str(tmp_path)])
+    other = train("ppo", ENV, seed=4, out=tmp_path, **TINY_KWARGS)
     assert not _same_parameters(_parameters(run / "model.zip"), _parameters(other / "model.zip"))
 
 
@@ -124,19 +140,41 @@ def test_sac_her_on_goal_observations(tmp_path):
     tiny = {"policy": "MultiInputPolicy", "n_envs": 1, "total_timesteps": 300,
             "learning_starts": 100, "buffer_size": 2000, "batch_size": 32}
     hp.write_text(yaml.safe_dump({"default": tiny}))
-    run = train.main(["--algo", "sac", "--env", "SkyGrip-Align-v0", "--her", "--env-kwargs", "obs_mode=goal",
-                      "--hyperparams", str(hp), "--eval-freq", "1000", "--out", str(tmp_path)])
+    run = train("sac", "SkyGrip-Align-v0", her=True, env_kwargs={"obs_mode": "goal"}, hyperparams=hp,
+                eval_freq=1000, out=tmp_path)
     assert (run / "model.zip").is_file() and not (run / "vecnormalize.pkl").exists()
 
 
 @pytest.mark.slow
 def test_td3_has_hyperparameters(tmp_path):
-    run = train.main(["--algo", "td3", "--env", "SkyGrip-Hover-v0", "--timesteps", "200",
-                      "--eval-freq", "1000", "--out", str(tmp_path)])
+    run = train("td3", "SkyGrip-Hover-v0", timesteps=200, eval_freq=1000, out=tmp_path)
     assert yaml.safe_load((run / "config.yml").read_text())["learning_rate"] == 1.0e-3
     assert (run / "model.zip").is_file()
 
 
 def test_her_requires_goal_observations(tmp_path):
-    with pytest.raises(SystemExit, match="obs_mode=goal"):
-        train.main(["--algo", "sac", "--her", "--out", str(tmp_path)])
+    with pytest.raises(ConfigError, match="obs_mode=goal"):
+        train("sac", her=True, out=tmp_path)
+    with pytest.raises(SystemExit, match="^error: .*obs_mode=goal"):
+        _train_cli()(["--algo", "sac", "--her", "--out", str(tmp_path)])
+    assert not list(tmp_path.iterdir())  # no run folder for a run that cannot start
+
+
+def test_evaluation_seeds_stay_below_the_report_seeds(tmp_path):
+    with pytest.raises(ConfigError, match="report seeds"):
+        train("ppo", ENV, seed=90_000, out=tmp_path)
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("args, message", [
+    (["--env-kwargs", "obs_mode"], "'obs_mode' is not key=value"),
+    (["--env-kwargs", "colour=red"], "unknown parameter 'colour'"),
+])
+def test_cli_errors_are_one_line(tmp_path, args, message):
+    cmd = [sys.executable, str(ROOT / "train.py"), "--env", ENV, "--out", str(tmp_path), *args]
+    result = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    lines = result.stderr.strip().splitlines()
+    assert result.returncode == 1, result.stderr
+    assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], result.stderr
+    assert not list(tmp_path.iterdir())

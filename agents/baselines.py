@@ -1,0 +1,149 @@
+"""Agents to score beside the expert, and ``make_agent``: an agent from its command-line name.
+
+Every agent has ``reset(seed)`` and ``act(obs) -> action``. Names: ``expert``,
+``random``, ``zero`` or ``sb3:PATH`` (a saved stable-baselines3 model;
+``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+from skygrip_env import ConfigError, check_choice
+
+__all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "AGENT_NAMES",
+           "PERCEPTIONS"]
+
+AGENT_NAMES = ("expert", "random", "zero", "sb3:PATH")
+PERCEPTIONS = ("classical", "learned")  # the expert's detectors in obs_mode="rgbd"
+
+
+class RandomAgent:
+    """Uniform random actions from the env's action space (seeded per episode)."""
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self.action_space = action_space
+
+    def reset(self, seed: int | None = None) -> None:
+        self.action_space.seed(seed)
+
+    def act(self, obs) -> np.ndarray:
+        return self.action_space.sample()
+
+
+class ZeroAgent:
+    """All-zero actions (in rates mode: 14 N thrust, zero rates, arm centred)."""
+
+    def __init__(self, action_space: gym.spaces.Box) -> None:
+        self.action_space = action_space
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, obs) -> np.ndarray:
+        return np.zeros(self.action_space.shape, dtype=np.float32)
+
+
+class SB3Agent:
+    """A saved stable-baselines3 model, with the VecNormalize statistics saved beside it.
+
+    ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
+    folder's ``args.yml`` (written by train.py), else PPO is assumed. A missing or
+    unreadable model raises :class:`skygrip_env.ConfigError`.
+    """
+
+    def __init__(self, spec: str) -> None:
+        try:
+            import stable_baselines3 as sb3
+        except ImportError as exc:
+            raise ConfigError(f"agent sb3:{spec} needs stable-baselines3 (pip install 'skygrip[train]')") \
+                from exc
+
+        algo, sep, path = spec.partition(":")
+        if not sep or not hasattr(sb3, algo.upper()):
+            if sep and not Path(spec).exists():
+                raise ConfigError(f"agent sb3:{spec}: unknown algorithm {algo!r}; use ppo, sac, td3, ...")
+            algo, path = self._algo_from_run(Path(spec)), spec
+        # stable-baselines3 also opens PATH.zip when PATH is given without its suffix.
+        if not (Path(path).is_file() or Path(f"{path}.zip").is_file()):
+            raise ConfigError(f"agent sb3:{spec}: no model file {path}")
+        cls = getattr(sb3, algo.upper(), None)
+        if cls is None:
+            raise ConfigError(f"agent sb3:{spec}: unknown algorithm {algo!r} (from args.yml)")
+        try:
+            self.model = cls.load(path, device="cpu")
+        except Exception as exc:  # a corrupted or foreign file: zip, JSON, pickle or torch errors
+            raise ConfigError(f"agent sb3:{spec}: cannot load {path} as a {algo.upper()} model: "
+                              f"{type(exc).__name__}: {exc}") from exc
+        self._normalize = None
+        name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
+        stats = Path(path).with_name(name)
+        if stats.is_file():
+            import pickle
+
+            try:
+                with open(stats, "rb") as f:
+                    self._normalize = pickle.load(f)
+            except Exception as exc:  # truncated or not a pickle
+                raise ConfigError(f"agent sb3:{spec}: cannot read the normalization statistics {stats}: "
+                                  f"{type(exc).__name__}: {exc}") from exc
+
+    @staticmethod
+    def _algo_from_run(path: Path) -> str:
+        args = path.with_name("args.yml")
+        if args.is_file():
+            import yaml
+
+            try:
+                record = yaml.safe_load(args.read_text())
+            except yaml.YAMLError as exc:
+                raise ConfigError(f"cannot read {args}: {exc}") from exc
+            return str(record.get("algo", "ppo")) if isinstance(record, dict) else "ppo"
+        return "ppo"
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, obs) -> np.ndarray:
+        if self._normalize is not None:
+            obs = self._normalize.normalize_obs(obs)
+        action, _ = self.model.predict(obs, deterministic=True)
+        return action
+
+
+def check_agent_name(name: str) -> str:
+    """Return ``name`` if it names an agent (see :data:`AGENT_NAMES`), else raise ConfigError.
+
+    For ``sb3:...`` the model file must exist (it is not loaded here).
+    """
+    if name in ("expert", "random", "zero"):
+        return name
+    if name.startswith("sb3:") and len(name) > 4:
+        spec = name[4:]
+        _, sep, path = spec.partition(":")
+        candidates = [spec, f"{spec}.zip"] + ([path, f"{path}.zip"] if sep else [])
+        if not any(Path(c).is_file() for c in candidates):
+            raise ConfigError(f"agent {name}: no model file {path if sep else spec}")
+        return name
+    raise ConfigError(f"agent {name!r} is unknown; use expert, random, zero or sb3:PATH")
+
+
+def make_agent(name: str, env: gym.Env, perception: str = "classical"):
+    """The agent called ``name`` for ``env``; ``perception`` is the expert's detector in obs_mode=rgbd."""
+    check_agent_name(name)
+    check_choice("perception", perception, PERCEPTIONS)
+    if name == "random":
+        return RandomAgent(env.action_space)
+    if name == "zero":
+        return ZeroAgent(env.action_space)
+    if name == "expert":
+        from skygrip_agents import ExpertAgent
+
+        unwrapped = env.unwrapped
+        return ExpertAgent.for_env(env.spec.id if env.spec else "", unwrapped.obs_mode, unwrapped.action_mode,
+                                   control_dt=unwrapped.control_dt, image_size=unwrapped.image_size,
+                                   standoff=unwrapped.standoff, perception=perception)
+    return SB3Agent(name[4:])

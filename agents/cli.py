@@ -1,0 +1,68 @@
+"""What the command lines (evaluate.py, train.py, benchmarks/) share: env arguments and error handling.
+
+Errors a user can make (a malformed ``--env-kwargs`` pair, a setting the env
+rejects, a missing model file) are :class:`skygrip_env.SkyGripError`; inside
+:func:`exit_on_error` they end the program with one line, ``error: <message>``,
+and exit status 1 instead of a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ast
+import contextlib
+from collections.abc import Iterator
+from typing import Any
+
+import skygrip_env
+from skygrip_env import ConfigError, SkyGripError
+
+__all__ = ["ArgumentParser", "parse_env_kwargs", "add_env_arguments", "positive_int", "exit_on_error"]
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with one-line errors: ``<prog>: error: <message> (see --help)``, exit status 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def parse_env_kwargs(pairs: list[str]) -> dict[str, Any]:
+    """``k=v`` pairs to Python values (literal_eval, else the raw string); ConfigError if not ``k=v``."""
+    kwargs = {}
+    for pair in pairs:
+        key, sep, raw = pair.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"--env-kwargs: {pair!r} is not key=value")
+        try:
+            kwargs[key] = ast.literal_eval(raw)
+        except (ValueError, SyntaxError):
+            kwargs[key] = raw
+    return kwargs
+
+
+def add_env_arguments(parser: argparse.ArgumentParser, default_env: str = "SkyGrip-Align-v0") -> None:
+    """``--env`` (a registered id) and ``--env-kwargs K=V ...`` (see :func:`parse_env_kwargs`)."""
+    parser.add_argument("--env", default=default_env, choices=list(skygrip_env.ENV_IDS))
+    parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V",
+                        help="env constructor arguments, e.g. obs_mode=rgbd wind_speed=1.0")
+
+
+def positive_int(text: str) -> int:
+    """argparse type: an integer >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
+    return value
+
+
+@contextlib.contextmanager
+def exit_on_error() -> Iterator[None]:
+    """Turn a :class:`skygrip_env.SkyGripError` into ``SystemExit("error: <message>")`` (status 1)."""
+    try:
+        yield
+    except SkyGripError as exc:
+        raise SystemExit(f"error: {exc}") from None

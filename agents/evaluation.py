@@ -1,0 +1,266 @@
+"""Score an agent on a SkyGrip env with the 5 cm end-effector metric: one episode or N of them.
+
+``run_episode`` plays one seeded episode and returns its result dict and step log.
+``evaluate`` plays episodes ``seed .. seed + episodes - 1`` serially or in worker
+processes (``workers``); the results are the same either way, in seed order, since
+an episode depends only on its seed. An episode's outcome is ``info["is_success"]``
+at its last step, as stable-baselines3 and rl-zoo read it: the end-effector stayed
+within ``success_threshold`` for the env's ``hold_time`` with no flower contact, and
+the episode did not fail afterwards.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import multiprocessing
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import skygrip_env  # noqa: F401  (registers the ids)
+from skygrip_agents.baselines import check_agent_name, make_agent
+from skygrip_agents.plots import plot_episodes, video_frame, write_video
+from skygrip_agents.statistics import summarize
+from skygrip_env import ConfigError
+
+__all__ = ["EpisodeLog", "Evaluation", "run_episode", "evaluate", "write_json", "default_workers"]
+
+
+# ---------------------------------------------------------------- one episode
+@dataclass
+class EpisodeLog:
+    """Per-step record of one episode (rounded, JSON-ready)."""
+
+    seed: int
+    time: list[float] = field(default_factory=list)
+    uav_pos: list[list[float]] = field(default_factory=list)
+    uav_quat: list[list[float]] = field(default_factory=list)
+    arm_q: list[list[float]] = field(default_factory=list)
+    ee_pos: list[list[float]] = field(default_factory=list)
+    target: list[list[float]] = field(default_factory=list)
+    ee_error: list[float] = field(default_factory=list)
+    fsm_state: list[str] = field(default_factory=list)
+    action: list[list[float]] = field(default_factory=list)
+
+    def record(self, info: dict, action, fsm_state: str | None) -> None:
+        self.time.append(float(info["time"]))
+        for key in ("uav_pos", "uav_quat", "arm_q", "ee_pos"):
+            getattr(self, key).append(np.asarray(info[key], dtype=float).round(5).tolist())
+        self.target.append(np.asarray(info["target_pos"], dtype=float).round(5).tolist())
+        self.ee_error.append(round(float(info["ee_error"]), 5))
+        self.fsm_state.append(fsm_state or "")
+        self.action.append(np.asarray(action, dtype=float).round(4).tolist())
+
+
+def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> tuple[dict, EpisodeLog]:
+    """Play one episode from ``env.reset(seed=seed)``; append video frames to ``frames`` if given."""
+    obs, info = env.reset(seed=seed)
+    agent.reset(seed=seed)
+    log = EpisodeLog(seed=seed)
+    success_time = None
+    contact = crash = False
+    reason = None
+    min_clearance = math.inf
+    while True:
+        action = agent.act(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        log.record(info, action, getattr(agent, "fsm_state", None))
+        if frames is not None:
+            frames.append(video_frame(env, obs))
+        contact |= bool(info["flower_contact"])
+        min_clearance = min(min_clearance, float(info["ee_clearance"]))
+        if info["is_success"] and success_time is None:
+            success_time = float(info["time"])
+        reason = info["termination_reason"]
+        crash |= reason in ("crash", "out_of_room", "non_finite")
+        if terminated or truncated:
+            break
+    estimate = getattr(agent, "target_estimate", None)
+    success = bool(info["is_success"])  # the episode's outcome, as SB3 / rl-zoo read it
+    result = {
+        "seed": seed,
+        "success": success,
+        "ee_error_final_m": float(info["ee_error"]),
+        "time_to_success_s": success_time if success else None,
+        "termination_reason": reason if terminated else "truncated",
+        "flower_contact": contact,
+        "crash": crash,
+        "ee_clearance_min_m": min_clearance,
+        "sim_seconds": float(info["time"]),
+        # Distance (m) of the agent's final target estimate to the true target, if it has one.
+        "target_estimate_error_m": None if estimate is None
+        else float(np.linalg.norm(np.asarray(estimate) - info["target_pos"])),
+    }
+    return result, log
+
+
+# ---------------------------------------------------------------- N episodes
+@dataclass
+class Evaluation:
+    """What :func:`evaluate` played: per-episode results and logs in seed order, the first one's video."""
+
+    env_id: str
+    agent: str
+    seed: int
+    results: list[dict]
+    logs: list[EpisodeLog]
+    wall_seconds: float
+    success_threshold: float
+    render_fps: float | int
+    frames: list[np.ndarray] | None = None
+
+    def summary(self) -> dict[str, Any]:
+        """The DESIGN.md summary (:func:`skygrip_agents.statistics.summarize`)."""
+        return summarize(self.env_id, self.agent, self.seed, self.results, self.wall_seconds)
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    import os
+
+    if hasattr(os, "sched_getaffinity"):
+        return max(1, len(os.sched_getaffinity(0)))
+    return os.cpu_count() or 1
+
+
+def evaluate(env_id: str, agent: str = "expert", episodes: int = 100, seed: int = 0,
+             env_kwargs: dict[str, Any] | None = None, *, perception: str = "classical", workers: int = 1,
+             video: bool = False, progress: bool = False) -> Evaluation:
+    """Play ``agent`` (a :func:`~skygrip_agents.baselines.make_agent` name) for ``episodes`` episodes.
+
+    Episode i uses seed ``seed + i``. With ``workers > 1`` the episodes run in that many
+    spawned processes, each with its own env and agent (forked children hang in Mesa's
+    EGL once the parent has rendered); the results equal a serial run's. With ``video``
+    the env renders ``rgb_array`` and the first episode is played (and filmed) in this
+    process. Workers inherit this process's environment, so its thread settings: keep
+    them alike (torch's thread count changes the learned detector's floats). Bad
+    settings raise :class:`skygrip_env.ConfigError`.
+    """
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ConfigError(f"episodes={episodes!r} must be an integer >= 1")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ConfigError(f"workers={workers!r} must be an integer >= 1")
+    check_agent_name(agent)
+    kwargs = dict(env_kwargs or {})
+    if video:
+        kwargs.setdefault("render_mode", "rgb_array")
+    seeds = [seed + i for i in range(episodes)]
+    local = seeds[:1] if video else []  # played here: the filmed episode
+    remote = seeds[len(local):]
+    processes = min(workers, len(remote))
+    if processes <= 1:  # not worth a process: play them all here
+        local, remote = seeds, []
+    env = gym.make(env_id, **kwargs)  # also checks the settings before any worker starts
+    threshold, fps = env.unwrapped.success_threshold, env.unwrapped.metadata["render_fps"]
+    outcomes: dict[int, tuple[dict, EpisodeLog]] = {}
+    frames: list | None = [] if video else None
+    pool, bar = None, _NoProgress()
+    try:
+        local_agent = make_agent(agent, env, perception=perception) if local else None
+        bar = _progress(episodes, f"{agent} on {env_id}", progress)
+        start = time.perf_counter()
+        pool = _pool(processes) if remote else None
+        spec = (env_id, kwargs, agent, perception)
+        futures = [pool.submit(_play_in_worker, spec, s) for s in remote] if pool else []
+        for s in local:
+            outcomes[s] = run_episode(env, local_agent, s, frames if s == seed else None)
+            bar.update(1)
+        for future in as_completed(futures):
+            result, log = future.result()
+            outcomes[result["seed"]] = (result, log)
+            bar.update(1)
+        wall = time.perf_counter() - start
+    except BaseException:
+        bar.leave = False  # an error: clear the progress bar, leave the message alone
+        raise
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+        bar.close()
+        env.close()
+    return Evaluation(env_id, agent, seed, [outcomes[s][0] for s in seeds], [outcomes[s][1] for s in seeds],
+                      wall, threshold, fps, frames)
+
+
+def _pool(processes: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(max_workers=processes, mp_context=multiprocessing.get_context("spawn"))
+
+
+_WORKER: dict[str, Any] = {}  # in a worker process: the env and agent of the spec it plays
+
+
+def _play_in_worker(spec: tuple, seed: int) -> tuple[dict, EpisodeLog]:
+    """One episode in a worker process; the env and agent are built on its first episode."""
+    if _WORKER.get("spec") != spec:
+        env_id, kwargs, agent, perception = spec
+        if "env" in _WORKER:
+            _WORKER["env"].close()
+        env = gym.make(env_id, **kwargs)
+        _WORKER.update(spec=spec, env=env, agent=make_agent(agent, env, perception=perception))
+    return run_episode(_WORKER["env"], _WORKER["agent"], seed)
+
+
+class _NoProgress:
+    leave = True
+
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
+def _progress(total: int, desc: str, enabled: bool):
+    if enabled:
+        try:
+            from tqdm import tqdm
+
+            return tqdm(total=total, desc=desc, unit="ep", file=sys.stderr)
+        except ImportError:
+            pass
+    return _NoProgress()
+
+
+# ---------------------------------------------------------------- outputs
+def write_json(path: Path, data: Any, indent: int | None = 2) -> Path:
+    """Write ``data`` as JSON atomically: a temporary file in the same folder, then ``os.replace``."""
+    import os
+    import tempfile
+
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w") as f:
+            json.dump(data, f, indent=indent)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
+
+
+def save_outputs(run: Evaluation, summary: dict[str, Any], json_path: Path | None = None,
+                 plot_dir: Path | None = None, video_dir: Path | None = None,
+                 log_dir: Path | None = None) -> list[Path]:
+    """Write what evaluate.py's options ask for; return the paths (the logs' are not listed)."""
+    written = []
+    log_dir = log_dir or (plot_dir / "logs" if plot_dir else None)
+    if log_dir:
+        for log in run.logs:
+            write_json(Path(log_dir) / f"episode_{log.seed}.json", log.__dict__, indent=None)
+    if json_path:
+        written.append(write_json(json_path, summary))
+    if plot_dir:
+        written += plot_episodes(run.logs, run.results, Path(plot_dir), threshold=run.success_threshold)
+    if video_dir and run.frames:
+        name = f"{run.env_id}_{run.agent.replace(':', '_').replace('/', '_')}_seed{run.seed}.mp4"
+        written.append(write_video(run.frames, Path(video_dir) / name, fps=run.render_fps))
+    return written

@@ -1,0 +1,88 @@
+"""Pictures of an evaluation: per-episode trajectory / error plots, the video frame composer, the video.
+
+matplotlib, OpenCV and imageio are imported when a function needs them (the ``eval`` extra).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import gymnasium as gym
+import numpy as np
+
+if TYPE_CHECKING:
+    from skygrip_agents.evaluation import EpisodeLog
+
+__all__ = ["plot_episodes", "video_frame", "write_video"]
+
+
+def plot_episodes(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path, threshold: float,
+                  max_episodes: int = 10) -> list[Path]:
+    """Per-episode 3D end-effector trajectory and error vs time (paper Fig. 6 C/D); error histogram."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for log, result in list(zip(logs, results, strict=True))[:max_episodes]:
+        ee, target = np.array(log.ee_pos), np.array(log.target)
+        fig = plt.figure(figsize=(10, 4.2))
+        ax = fig.add_subplot(1, 2, 1, projection="3d")
+        ax.plot(*ee.T, lw=1.5, label="end-effector")
+        ax.scatter(*ee[0], c="tab:green", s=30, label="start")
+        ax.scatter(*target[-1], c="tab:red", marker="*", s=120, label="target")
+        ax.set(xlabel="x [m]", ylabel="y [m]", zlabel="z [m]", title=f"seed {log.seed}: trajectory")
+        ax.legend(loc="upper left", fontsize=8)
+        ax2 = fig.add_subplot(1, 2, 2)
+        ax2.plot(log.time, 100 * np.array(log.ee_error), lw=1.5)
+        ax2.axhline(100 * threshold, color="tab:red", ls="--", label=f"{100 * threshold:.0f} cm")
+        ax2.set(xlabel="time [s]", ylabel="end-effector error [cm]", yscale="log",
+                title="success" if result["success"] else f"failed: {result['termination_reason']}")
+        ax2.legend()
+        fig.tight_layout()
+        path = out / f"episode_{log.seed}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    fig, ax = plt.subplots(figsize=(5, 3.5))
+    ax.hist([100 * r["ee_error_final_m"] for r in results], bins=30)
+    ax.axvline(100 * threshold, color="tab:red", ls="--", label=f"{100 * threshold:.0f} cm")
+    ax.set(xlabel="final end-effector error [cm]", ylabel="episodes", title="final errors")
+    ax.legend()
+    fig.tight_layout()
+    path = out / "final_error_hist.png"
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return paths + [path]
+
+
+def video_frame(env: gym.Env, obs=None) -> np.ndarray:
+    """Chase camera + the arm camera's RGB and depth side by side (``env`` renders ``rgb_array``).
+
+    The arm camera is rendered without noise, so no RNG is drawn: the episode is unchanged.
+    """
+    import cv2
+
+    chase = env.render()
+    rgb, depth = env.unwrapped.render_camera(noise=False)
+    height = chase.shape[0]
+    scale = height / rgb.shape[0]
+    size = (int(rgb.shape[1] * scale), height)
+    rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_NEAREST)
+    depth_u8 = (np.clip(depth / 3.0, 0.0, 1.0) * 255).astype(np.uint8)
+    depth_rgb = cv2.applyColorMap(cv2.resize(depth_u8, size, interpolation=cv2.INTER_NEAREST),
+                                  cv2.COLORMAP_VIRIDIS)[..., ::-1]
+    return np.concatenate([chase, rgb, depth_rgb], axis=1)
+
+
+def write_video(frames: Sequence[np.ndarray], path: Path, fps: float) -> Path:
+    """Write ``frames`` as an mp4 at ``path`` (its folder is created)."""
+    import imageio
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    imageio.mimwrite(path, frames, fps=fps, macro_block_size=1)
+    return path
