@@ -10,10 +10,10 @@ integrator on the joint error (``q_des - q``) adds the missing offset.
 from __future__ import annotations
 
 import numpy as np
+
 from skygrip_agents.fsm import Mode
 from skygrip_agents.guidance import Target
 from skygrip_agents.ik import arm_correction
-
 from skygrip_env import robot_spec as spec
 
 __all__ = ["INTEGRAL_LIMIT", "ArmController"]

@@ -26,13 +26,13 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+
 from skygrip_agents.arm import ArmController
 from skygrip_agents.fsm import MissionFSM
 from skygrip_agents.guidance import Guidance, Target
 from skygrip_agents.mppi import MPPI
 from skygrip_agents.observer import DisturbanceObserver
 from skygrip_agents.settings import ExpertSettings, settings_for_env
-
 from skygrip_env import ConfigError, check_choice, state_layout
 from skygrip_env import robot_spec as spec
 

@@ -53,7 +53,6 @@ from dataclasses import dataclass, fields, replace
 from typing import NamedTuple
 
 from skygrip_agents.validation import FINITE, above, check_real, errors_as
-
 from skygrip_env import ConfigError, SkyGripError, check_bool, check_range
 
 __all__ = [

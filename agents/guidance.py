@@ -23,9 +23,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
 from skygrip_agents.fsm import FSMInputs, Mode
 from skygrip_agents.settings import ExpertSettings
-
 from skygrip_env import facing_yaw, standoff_uav_pos, yaw_of_quat
 
 __all__ = ["Guidance", "Standoff", "Target"]

@@ -25,8 +25,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from skygrip_agents.validation import FINITE, errors_as
 
+from skygrip_agents.validation import FINITE, errors_as
 from skygrip_env import SkyGripError, check_range, quat_to_mat, robot_spec
 
 __all__ = [

@@ -24,11 +24,11 @@ import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
+
 from skygrip_agents import feedback as fb
 from skygrip_agents import mppi_kernels as kern
 from skygrip_agents.quad_model import CONTROL_DIM, HOVER_ACTION, STATE_DIM, lagged_thrust, model_params
 from skygrip_agents.validation import below, errors_as
-
 from skygrip_env import ConfigError, check_bool, check_int, check_range
 from skygrip_env import robot_spec as spec
 

@@ -18,8 +18,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from skygrip_agents.quad_model import QuadModel, lagged_thrust
 
+from skygrip_agents.quad_model import QuadModel, lagged_thrust
 from skygrip_env import robot_spec as spec
 
 __all__ = ["DisturbanceObserver"]

@@ -20,8 +20,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from skygrip_agents import mppi_kernels as kern
 
+from skygrip_agents import mppi_kernels as kern
 from skygrip_env import robot_spec as spec
 
 STATE_DIM = kern.STATE_DIM

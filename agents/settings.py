@@ -19,7 +19,6 @@ from typing import Any
 from skygrip_agents.fsm import FSMConfig
 from skygrip_agents.mppi import MPPISettings
 from skygrip_agents.perception.detection import DETECTOR_KINDS
-
 from skygrip_env import (
     HOVER_NORMAL,
     HOVER_TARGET,

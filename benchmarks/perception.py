@@ -50,9 +50,13 @@ import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: F401, E402  (registers the SkyGrip-* ids)
 from skygrip_agents.perception import DetectorUnavailableError, localize, make_detector, project  # noqa: E402
-from skygrip_env import flower_normal, flower_pollination_point, place_camera  # noqa: E402
+from skygrip_env import (  # noqa: E402
+    flower_normal,
+    flower_pollination_point,
+    place_camera,
+    scene,  # noqa: E402
+)
 from skygrip_env import robot_spec as spec  # noqa: E402
-from skygrip_env import scene  # noqa: E402
 
 _ENV_ID = "SkyGrip-Approach-v0"
 _RANGE_BINS = ((0.3, 0.5), (0.5, 1.0), (1.0, 2.0), (2.0, 3.0))

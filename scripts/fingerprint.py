@@ -72,8 +72,8 @@ def _strip(value):
 def json_summary(args: list[str]) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "s.json"
-        subprocess.run([sys.executable, str(ROOT / "evaluate.py"), *args, "--json", str(out), "--no-progress"],
-                       check=True, capture_output=True, cwd=ROOT)
+        command = [sys.executable, str(ROOT / "evaluate.py"), *args, "--json", str(out), "--no-progress"]
+        subprocess.run(command, check=True, capture_output=True, cwd=ROOT)
         return _strip(json.loads(out.read_text()))
 
 

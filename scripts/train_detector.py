@@ -51,10 +51,10 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 import torch
-from skygrip_agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
 from torch import nn
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
+from skygrip_agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
 from skygrip_env import FlowerPose, Renderer, place_camera, scene
 from skygrip_env import robot_spec as spec
 

@@ -27,10 +27,23 @@ import importlib
 from skygrip_env import robot_spec, scene
 from skygrip_env.config import ACTION_MODES, HOVER_NORMAL, HOVER_TARGET, OBS_MODES
 from skygrip_env.episode import EpisodeStart, FlowerPose
-from skygrip_env.errors import ActionError, ConfigError, SkyGripError, check_bool, check_choice, check_int, \
-    check_range
-from skygrip_env.geometry import facing_yaw, pollination_point, quat_to_mat, standoff_uav_pos, yaw_of_quat, \
-    yaw_quat
+from skygrip_env.errors import (
+    ActionError,
+    ConfigError,
+    SkyGripError,
+    check_bool,
+    check_choice,
+    check_int,
+    check_range,
+)
+from skygrip_env.geometry import (
+    facing_yaw,
+    pollination_point,
+    quat_to_mat,
+    standoff_uav_pos,
+    yaw_of_quat,
+    yaw_quat,
+)
 from skygrip_env.observation import ACTION_DIM, StateLayout, state_layout
 from skygrip_env.registration import ENV_IDS, register_envs
 

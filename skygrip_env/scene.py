@@ -27,9 +27,9 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # dm_control is imported where a model is built, not with the figures
     from dm_control import mjcf

@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from skygrip_env import ENV_IDS
+from skygrip_env import ENV_IDS, facing_yaw, standoff_uav_pos
 from skygrip_env import robot_spec as spec
-from skygrip_env import facing_yaw, standoff_uav_pos
 
 CALM = {"wind_speed": 0.0, "gust_std": 0.0}
 MOTORS_HOVER = 2.0 * (spec.HOVER_THRUST / 4) / spec.ROTOR_MAX_THRUST - 1.0  # motors-mode a[i]

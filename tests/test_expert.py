@@ -5,11 +5,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+
+import skygrip_env
 from skygrip_agents import ExpertAgent, ExpertSettings, settings_for_env
 from skygrip_agents.observer import DisturbanceObserver
 from skygrip_agents.quad_model import HOVER_ACTION, QuadModel
-
-import skygrip_env
 from skygrip_env import ConfigError
 
 

@@ -15,9 +15,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from skygrip_env import scene
-from skygrip_env import FlowerPose
-from skygrip_env import facing_yaw, standoff_uav_pos
+from skygrip_env import FlowerPose, facing_yaw, scene, standoff_uav_pos
 
 CENTER = np.array([0.0, 0.0, 1.6])  # disc centre of the probed flower (m)
 NORMAL = np.array([1.0, 0.0, 0.0])  # it faces +x (yaw 0): the pedestal's faces are axis-aligned

@@ -7,6 +7,7 @@ import dataclasses
 import math
 
 import pytest
+
 from skygrip_agents.fsm import (
     FSMConfig,
     FSMConfigError,
@@ -18,7 +19,6 @@ from skygrip_agents.fsm import (
     Transition,
     transition,
 )
-
 from skygrip_env import SkyGripError
 
 CFG = FSMConfig()

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-from skygrip_agents import ik
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
+from skygrip_agents import ik
 from skygrip_env import quat_to_mat, state_layout
 
 _ENV_ID = "SkyGrip-Align-v0"

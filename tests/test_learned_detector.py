@@ -10,6 +10,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import numpy as np
 import pytest
 import torch  # a test dependency (make test installs it): missing torch must fail, not skip
+
+import skygrip_env  # noqa: E402,F401  (registers the SkyGrip-* ids)
 from skygrip_agents.perception import DetectorUnavailableError, Perception, localize, make_detector, project  # noqa: E402
 from skygrip_agents.perception.learned import (  # noqa: E402
     INPUT_SIZE,
@@ -20,8 +22,6 @@ from skygrip_agents.perception.learned import (  # noqa: E402
     LearnedDetector,
     fold_batch_norm,
 )
-
-import skygrip_env  # noqa: E402,F401  (registers the SkyGrip-* ids)
 from skygrip_env import (
     CameraRig,  # noqa: E402
     ConfigError,  # noqa: E402

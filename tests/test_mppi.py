@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from skygrip_agents import mppi_kernels as kern
 from skygrip_agents.mppi import MPPI, MPPIConfigError, MPPICost, MPPISettings
 from skygrip_agents.quad_model import HOVER_ACTION, QuadModel, model_params

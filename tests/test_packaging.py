@@ -1,4 +1,4 @@
-"""The built wheel works on its own: its top-level names, packaged assets and weights, registration on import."""
+"""The built wheel works on its own: top-level names, packaged assets and weights, registration."""
 
 from __future__ import annotations
 

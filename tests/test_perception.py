@@ -10,6 +10,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 import pytest
+
+import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
 from skygrip_agents.perception import (
     ClassicalDetector,
     ClassicalDetectorSettings,
@@ -27,8 +29,6 @@ from skygrip_agents.perception import (
     robust_depth,
 )
 from skygrip_agents.perception.detection import Detection
-
-import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
 from skygrip_env import CameraRig, ConfigError
 from skygrip_env import robot_spec as spec
 

@@ -27,9 +27,9 @@ import math
 
 import cv2
 import numpy as np
+
 from skygrip_agents.perception.detection import Detection, Detector
 from skygrip_agents.validation import above, check_real
-
 from skygrip_env import ConfigError, check_int, check_range
 
 

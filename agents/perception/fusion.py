@@ -30,8 +30,8 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from skygrip_agents.perception.localization import FlowerObservation
 
+from skygrip_agents.perception.localization import FlowerObservation
 from skygrip_env import ConfigError, check_bool, check_choice, check_int, check_range
 
 SELECTIONS = ("confidence", "nearest")

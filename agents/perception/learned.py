@@ -37,9 +37,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
-from skygrip_agents.perception.detection import Detection, Detector, DetectorUnavailableError
 from torch import nn
 
+from skygrip_agents.perception.detection import Detection, Detector, DetectorUnavailableError
 from skygrip_env import ConfigError, check_int, check_range
 
 #: Network input size (width, height), px.

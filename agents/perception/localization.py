@@ -28,9 +28,9 @@ import dataclasses
 import math
 
 import numpy as np
+
 from skygrip_agents.perception.detection import Detection
 from skygrip_agents.validation import check_real
-
 from skygrip_env import ConfigError, check_bool, check_int, check_range, quat_to_mat, scene, state_layout
 from skygrip_env import robot_spec as spec
 

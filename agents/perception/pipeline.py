@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
+
 from skygrip_agents.perception.detection import Detector, make_detector
 from skygrip_agents.perception.fusion import TargetTracker, TrackedFlower, TrackerSettings
 from skygrip_agents.perception.localization import FlowerObservation, LocalizerSettings, localize
-
 from skygrip_env import ConfigError, check_int, state_layout
 from skygrip_env import robot_spec as spec
 
