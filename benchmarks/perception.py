@@ -218,7 +218,7 @@ def render_frames(n_frames: int, seed: int, size: tuple[int, int]) -> list[dict]
                 ok = sample_empty_view(sc, rng) if empty else sample_flower_view(sc, rng)[1]
                 if not ok:
                     continue
-                obs = sc.raw._get_obs()
+                obs = sc.raw.observe()
                 truth = []
                 for i in range(sc.num_flowers):
                     p, n, radius = sc.flower(i)

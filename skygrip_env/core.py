@@ -22,15 +22,16 @@ from skygrip_env.actuation import FlightStack
 from skygrip_env.camera import DepthCamera
 from skygrip_env.config import ACTION_MODES, OBS_MODES, RENDER_MODES  # noqa: F401  (re-exported)
 from skygrip_env.episode import EpisodeStart, FlowerPose
-from skygrip_env.errors import ActionError, ConfigError, check_range
-from skygrip_env.geometry import yaw_of_quat
+from skygrip_env.errors import ActionError
+from skygrip_env.geometry import head_clearance, yaw_of_quat
 from skygrip_env.observation import ACTION_DIM, StateObserver, state_bounds
 from skygrip_env.rendering import Renderer
+from skygrip_env.scene_control import SceneControl
 from skygrip_env.termination import ContactClassifier, recover_from_divergence, termination_reason
 from skygrip_env.wind import Wind, drag_force
 
 
-class SkyGripEnv(gym.Env, EzPickle):
+class SkyGripEnv(SceneControl, gym.Env, EzPickle):
     """Base class; see the task classes (Hover, Approach, Align) for the documentation."""
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
@@ -148,35 +149,6 @@ class SkyGripEnv(gym.Env, EzPickle):
         raise NotImplementedError
 
     # ------------------------------------------------------------------ flowers
-    @property
-    def flowers(self) -> tuple[FlowerPose, ...]:
-        """Ground truth: this episode's flowers (flower 0 carries the task's target)."""
-        return tuple(self._flowers)
-
-    def place_flower(self, index: int, pose: FlowerPose) -> None:
-        """Scene control for tests and tools: move flower ``index`` to ``pose`` now.
-
-        The task's target is not moved with it. Call between steps.
-        """
-        if not 0 <= index < self.num_flowers:
-            raise ConfigError(f"index={index!r} is out of range; allowed: 0..{self.num_flowers - 1}")
-        check_range("head_radius", pose.head_radius, scene.HEAD_RADIUS_MIN, scene.HEAD_RADIUS_MAX)
-        check_range("disc_center z", pose.disc_center[2], scene.BASE_TOP + scene.HEAD_RADIUS_MAX,
-                    scene.HEAD_HEIGHT_MAX)
-        self._flowers[index] = pose
-        self._place_flower(index, pose)
-        mujoco.mj_kinematics(self.model, self.data)
-
-    def set_target(self, position, normal=None) -> None:
-        """Scene control for tests and tools: move the task's target (world, m; unit normal)."""
-        position = np.asarray(position, dtype=float)
-        if position.shape != (3,) or not np.all(np.isfinite(position)):
-            raise ConfigError(f"position={position.tolist()!r} must be 3 finite numbers (m)")
-        self._target_pos = position.copy()
-        if normal is not None:
-            normal = np.asarray(normal, dtype=float)
-            self._target_normal = normal / np.linalg.norm(normal)
-
     def _place_flower(self, i: int, pose: FlowerPose) -> None:
         """Move flower ``i``'s mocap bodies and shrink its geoms to ``pose``."""
         front = np.asarray(pose.disc_center, dtype=float) + scene.DISC_FRONT * pose.normal
@@ -301,7 +273,7 @@ class SkyGripEnv(gym.Env, EzPickle):
             "is_success": succeeded,
             "within_tolerance": bool(error <= self.success_threshold and not flower_contact),
             "ee_error": error,
-            "ee_clearance": self._ee_clearance(ee),
+            "ee_clearance": head_clearance(ee, self._head_fronts),
             "ee_pos": ee,
             "target_pos": self._target_pos.copy(),
             "target_normal": self._target_normal.copy(),
@@ -315,75 +287,6 @@ class SkyGripEnv(gym.Env, EzPickle):
             "success_held": succeeded,
             "wind_velocity": self._wind.velocity.copy(),
         }
-
-    @property
-    def camera_started(self) -> bool:
-        """Whether the arm camera's GL context exists (it is made at the first rgbd render, per process)."""
-        return self._camera.started
-
-    def observe(self):
-        """The observation of the current state, as :meth:`step` would return it.
-
-        For tools that placed the camera or the vehicle themselves; in rgbd mode it
-        renders (and draws depth noise from the env's RNG).
-        """
-        return self._get_obs()
-
-    def place_vehicle(self, pos, quat=(1.0, 0.0, 0.0, 0.0), vel=(0.0, 0.0, 0.0), rate=(0.0, 0.0, 0.0),
-                      arm_q=(0.0, 0.0), rotor_thrust: float = spec.HOVER_THRUST / 4) -> None:
-        """Scene control for tests and tools: teleport the vehicle now.
-
-        World position (m), orientation (wxyz, normalized here), world velocity (m/s),
-        body rates (rad/s) and arm joints at rest at ``arm_q`` (rad, servo targets
-        too); every rotor spun to ``rotor_thrust`` (N, motor lag state included).
-        Call between steps; the episode's clock and hold are not touched.
-        """
-        m, d = self.model, self.data
-        quat = np.asarray(quat, dtype=float)
-        d.qpos[0:3] = pos
-        d.qpos[3:7] = quat / np.linalg.norm(quat)
-        d.qvel[:] = 0.0
-        d.qvel[0:3] = vel
-        d.qvel[3:6] = rate
-        d.qpos[self._arm_qadr] = arm_q
-        d.ctrl[self._flight.servo_ids] = arm_q
-        d.ctrl[self._flight.rotor_ids] = rotor_thrust
-        d.act[m.actuator_actadr[self._flight.rotor_ids]] = rotor_thrust
-        mujoco.mj_forward(m, d)
-
-    def ground_truth_info(self) -> dict[str, Any]:
-        """The ``info`` of the current state (errors, clearance, poses) without stepping.
-
-        For tests and tools that placed the robot or a flower themselves; contact is
-        only detected by :meth:`step`, so ``flower_contact`` reads False here.
-        """
-        mujoco.mj_kinematics(self.model, self.data)
-        return self._get_info(flower_contact=False, reason=None)
-
-    def _ee_clearance(self, ee: np.ndarray) -> float:
-        """Signed distance (m) from ``ee`` to the nearest flower head.
-
-        Each head is taken as a solid disc of the head's radius, from the seed disc's
-        front face back to the sepal's back (``scene.HEAD_DEPTH``). In front of it the
-        distance is along the facing normal; beside or behind it, to its surface;
-        inside it, minus the depth behind the front face (negative = touching or
-        through the head). Plain floats: a few microseconds per step for four flowers.
-        """
-        best = math.inf
-        depth = scene.HEAD_DEPTH
-        x, y, z = float(ee[0]), float(ee[1]), float(ee[2])
-        for (fx, fy, fz), (nx, ny, nz), radius in self._head_fronts:
-            rx, ry, rz = x - fx, y - fy, z - fz
-            axial = rx * nx + ry * ny + rz * nz
-            lx, ly, lz = rx - axial * nx, ry - axial * ny, rz - axial * nz
-            beside = math.sqrt(lx * lx + ly * ly + lz * lz) - radius
-            outside = axial if axial > 0.0 else (-depth - axial if axial < -depth else 0.0)
-            if beside <= 0.0 and outside == 0.0:
-                clearance = axial  # inside the head: how far behind its front face
-            else:
-                clearance = math.hypot(max(beside, 0.0), outside)
-            best = min(best, clearance)
-        return best
 
     def _success_reward(self, just_succeeded: bool) -> float:
         if not just_succeeded:

@@ -67,3 +67,31 @@ def standoff_uav_pos(target: np.ndarray, yaw: float, arm_q=(0.0, 0.0)) -> np.nda
 def pollination_point(disc_center: np.ndarray, normal: np.ndarray) -> np.ndarray:
     """World position (m) of the centre of a seed disc's front face: the pollination point."""
     return np.asarray(disc_center) + scene.DISC_FRONT * np.asarray(normal)
+
+
+def head_clearance(ee: np.ndarray, heads) -> float:
+    """Signed distance (m) from ``ee`` to the nearest flower head.
+
+    ``heads``: (front-face centre, unit facing normal, radius) per head, world frame.
+
+    Each head is taken as a solid disc of the head's radius, from the seed disc's
+    front face back to the sepal's back (``scene.HEAD_DEPTH``). In front of it the
+    distance is along the facing normal; beside or behind it, to its surface;
+    inside it, minus the depth behind the front face (negative = touching or
+    through the head). Plain floats: a few microseconds per step for four flowers.
+    """
+    best = math.inf
+    depth = scene.HEAD_DEPTH
+    x, y, z = float(ee[0]), float(ee[1]), float(ee[2])
+    for (fx, fy, fz), (nx, ny, nz), radius in heads:
+        rx, ry, rz = x - fx, y - fy, z - fz
+        axial = rx * nx + ry * ny + rz * nz
+        lx, ly, lz = rx - axial * nx, ry - axial * ny, rz - axial * nz
+        beside = math.sqrt(lx * lx + ly * ly + lz * lz) - radius
+        outside = axial if axial > 0.0 else (-depth - axial if axial < -depth else 0.0)
+        if beside <= 0.0 and outside == 0.0:
+            clearance = axial  # inside the head: how far behind its front face
+        else:
+            clearance = math.hypot(max(beside, 0.0), outside)
+        best = min(best, clearance)
+    return best
