@@ -126,8 +126,11 @@ def _physics_floor(env: gym.Env, actions: np.ndarray, seed: int, repeats: int) -
 def _render_costs(env: gym.Env, repeats: int, frames: int) -> tuple[float, float]:
     """Median s of one arm-camera render: (RGB + depth, RGB only), same frame."""
     base = env.unwrapped
-    base.render_camera()  # creates the renderer and its GL context
-    renderer = base._obs_renderer
+    width, height = base.image_size
+    # The observation camera's settings (skygrip_env.camera.DepthCamera), built from the public API.
+    renderer = skygrip_env.Renderer(base.model, width, height, "quadrotor/arm_camera",
+                                    geom_groups=(0, skygrip_env.scene.FLOWER_GEOM_GROUP), shadows=False,
+                                    multisample=False, reflections=False)
     out = {}
     for depth in (True, False, True, False):  # interleaved: drift hits both alike
         renderer.render(base.data, depth=depth)
@@ -138,6 +141,7 @@ def _render_costs(env: gym.Env, repeats: int, frames: int) -> tuple[float, float
                 renderer.render(base.data, depth=depth)
             times.append((time.perf_counter() - start) / frames)
         out.setdefault(depth, []).extend(times)
+    renderer.close()
     return statistics.median(out[True]), statistics.median(out[False])
 
 

@@ -14,7 +14,7 @@ def test_usage_example_runs(capsys):
     code = re.search(r"```python\n(.*?)```", README, re.S).group(1)
     exec(compile(code, "README.md", "exec"), {})
     printed = capsys.readouterr().out.split()
-    assert printed[0] == "True" and printed[-1] in ("HOLD", "DONE")  # success_held, fsm_state
+    assert printed[0] == "True" and printed[-1] in ("HOLD", "DONE")  # is_success, fsm_state
 
 
 def test_env_table_lists_every_id():
