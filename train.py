@@ -1,14 +1,18 @@
 """Train stable-baselines3 baselines on the SkyGrip envs.
 
-    python train.py --algo ppo --env SkyGrip-Align-v0 [--timesteps N] [--seed 0] [--n-envs 8]
+    python train.py --algo ppo|sac|td3|tqc --env SkyGrip-Align-v0 [--timesteps N] [--seed 0] [--n-envs 8]
         [--env-kwargs obs_mode=goal] [--her] [--hyperparams hyperparams/ppo.yml] [--out runs]
+        [--resume runs/ppo/SkyGrip-Align-v0_1] [--no-progress]
 
 Hyperparameters come from ``hyperparams/<algo>.yml`` keyed by env id (``default``
 first, then the id's overrides, then the command line). Each run writes
 ``runs/<algo>/<env>_<n>/``: ``model.zip`` (final) with ``vecnormalize_final.pkl``,
 ``best_model.zip`` with ``vecnormalize.pkl`` (saved together at each new best, when
 observations are normalized), ``config.yml`` (the merged hyperparameters) and
-``args.yml``. The evaluations during training use seeds from ``seed + 10000``
+``args.yml``, plus ``checkpoints/`` (``--resume RUN`` continues from the newest),
+TensorBoard logs in ``tb/`` and ``timing.yml`` (wall time, env steps/s). Several
+envs step in subprocesses (both cores). The recipe's ``env_kwargs`` come from the
+YAML; ``--env-kwargs`` updates them. The evaluations during training use seeds from ``seed + 10000``
 (``--seed`` must stay below 90000: the report seeds start at 100000). Score the
 result with the same metric as the expert::
 
@@ -40,6 +44,10 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--eval-freq", type=cli.positive_int, default=20000, help="env steps between evaluations")
     p.add_argument("--eval-episodes", type=cli.positive_int, default=10)
     p.add_argument("--out", type=Path, default=Path("runs"))
+    p.add_argument("--resume", type=Path, metavar="RUN",
+                   help="continue a run folder from its newest checkpoint (--timesteps extends it)")
+    p.add_argument("--checkpoint-freq", type=cli.positive_int, help="env steps between checkpoints")
+    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     return p
 
 
@@ -49,8 +57,10 @@ def main(argv: list[str] | None = None) -> Path:
         run = train(args.algo, args.env, env_kwargs=cli.parse_env_kwargs(args.env_kwargs),
                     timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, her=args.her,
                     hyperparams=args.hyperparams, eval_freq=args.eval_freq,
-                    eval_episodes=args.eval_episodes, out=args.out, record=vars(args))
-    print(f"wrote {run}")
+                    eval_episodes=args.eval_episodes, out=args.out, record=vars(args), resume=args.resume,
+                    progress=not args.no_progress, checkpoint_freq=args.checkpoint_freq)
+    timing = (run / "timing.yml").read_text().replace("\n", ", ").strip(", ")
+    print(f"wrote {run} ({timing})")
     return run
 
 

@@ -12,24 +12,24 @@ from seed ``seed + 10_000``, below the report seeds (100,000 up).
 from __future__ import annotations
 
 import ast
+import time
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import yaml
-from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_env import ConfigError
 
 __all__ = ["ALGOS", "HYPERPARAMS", "EVAL_SEED_OFFSET", "REPORT_SEEDS", "load_hyperparams", "next_run_dir",
-           "build_model", "parse_policy_kwargs", "SyncNormalizeEval", "SaveNormalizeWithBest", "train"]
+           "build_model", "algo_class", "parse_policy_kwargs", "train"]
 
-ALGOS = ("ppo", "sac", "td3")
+ALGOS = ("ppo", "sac", "td3", "tqc")  # tqc: sb3-contrib
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "hyperparams"  # the repository's hyperparams/
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
 REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
-_RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her")
+_RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq")
 
 
 def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> dict[str, Any]:
@@ -61,10 +61,9 @@ def next_run_dir(out: Path, algo: str, env_id: str) -> Path:
     return run
 
 
-def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool):
+def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool, verbose: int = 1,
+                tensorboard_log: str | None = None):
     """The stable-baselines3 model for ``params`` (run keys such as ``n_envs`` left out)."""
-    import stable_baselines3 as sb3
-
     kwargs = {k: v for k, v in params.items() if k not in _RUN_KEYS}
     if isinstance(kwargs.get("policy_kwargs"), str):
         kwargs["policy_kwargs"] = parse_policy_kwargs(kwargs["policy_kwargs"])
@@ -77,8 +76,23 @@ def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool):
                       replay_buffer_kwargs=dict(n_sampled_goal=4, goal_selection_strategy="future"))
     elif isinstance(env.observation_space, gym.spaces.Dict):
         policy = "MultiInputPolicy"
-    cls = getattr(sb3, algo.upper())
-    return cls(policy, env, seed=seed, verbose=1, device="cpu", **kwargs)
+    return algo_class(algo)(policy, env, seed=seed, verbose=verbose, device="cpu",
+                            tensorboard_log=tensorboard_log, **kwargs)
+
+
+def algo_class(algo: str):
+    """The stable-baselines3 (or sb3-contrib, for ``tqc``) class of ``algo``."""
+    if algo == "tqc":
+        try:
+            from sb3_contrib import TQC
+        except ImportError as exc:
+            raise ConfigError("algo='tqc' needs sb3-contrib (pip install sb3-contrib)") from exc
+        return TQC
+    import stable_baselines3 as sb3
+
+    if algo not in ALGOS:
+        raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)}")
+    return getattr(sb3, algo.upper())
 
 
 def parse_policy_kwargs(text: str) -> dict:
@@ -95,51 +109,28 @@ def _literal(node):
     return ast.literal_eval(node)
 
 
-class SyncNormalizeEval(EvalCallback):
-    """EvalCallback whose eval env shares the training env's observation statistics.
-
-    ``train_env`` and ``eval_env`` are VecNormalize wrappers, or ``train_env`` is None
-    (no normalization).
-    """
-
-    def __init__(self, eval_env, train_env=None, **kwargs) -> None:
-        super().__init__(eval_env, **kwargs)
-        self._normalized_eval_env = eval_env
-        self._train_env = train_env
-
-    def _on_step(self) -> bool:
-        if self._train_env is not None:
-            self._normalized_eval_env.obs_rms = self._train_env.obs_rms
-        return super()._on_step()
-
-
-class SaveNormalizeWithBest(BaseCallback):
-    """On each new best model: save the VecNormalize statistics beside it (same moment), if any."""
-
-    def __init__(self, vec_normalize, path: Path) -> None:
-        super().__init__()
-        self._vec_normalize = vec_normalize
-        self._path = path
-
-    def _on_step(self) -> bool:
-        if self._vec_normalize is not None:
-            self._vec_normalize.save(str(self._path))
-        return True
-
-
 def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: dict[str, Any] | None = None,
           timesteps: int | None = None, n_envs: int | None = None, seed: int = 0, her: bool = False,
           hyperparams: Path | None = None, eval_freq: int = 20_000, eval_episodes: int = 10,
-          out: Path = Path("runs"), record: dict[str, Any] | None = None) -> Path:
+          out: Path = Path("runs"), record: dict[str, Any] | None = None, resume: Path | None = None,
+          progress: bool = True, checkpoint_freq: int | None = None, verbose: int = 0) -> Path:
     """Train ``algo`` on ``env_id``; return the run folder.
 
-    ``timesteps`` / ``n_envs`` override the hyperparameters; ``her`` is HER replay
-    (sac / td3 with ``obs_mode="goal"``); ``eval_freq`` is in env steps. ``record`` is
-    written to ``args.yml`` (train.py passes its command line), else this call's
-    arguments. Bad settings raise :class:`skygrip_env.ConfigError`.
+    ``timesteps`` / ``n_envs`` override the hyperparameters; the recipe's
+    ``env_kwargs`` (YAML) are updated with ``env_kwargs``; ``her`` is HER replay
+    (sac / td3 / tqc with ``obs_mode="goal"``); ``eval_freq`` and ``checkpoint_freq``
+    are in env steps. Several envs run in subprocesses (SubprocVecEnv, forkserver).
+    ``resume`` is a run folder: training continues from its newest checkpoint to
+    the run's total timesteps, in the same folder. ``record`` is written to
+    ``args.yml`` (train.py passes its command line), else this call's arguments.
+    Writes TensorBoard logs (``tb/``), ``checkpoints/`` and ``timing.yml`` (wall
+    seconds, env steps, env steps/s). Bad settings raise :class:`skygrip_env.ConfigError`.
     """
+    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+
+    from skygrip_agents.callbacks import ProgressCallback, SaveNormalizeWithBest, SyncNormalizeEval
 
     if algo not in ALGOS:
         raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)}")
@@ -147,40 +138,97 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         raise ConfigError(f"seed={seed}: the evaluation seeds from {seed + EVAL_SEED_OFFSET} would reach "
                           f"the report seeds ({REPORT_SEEDS} up); use a seed below "
                           f"{REPORT_SEEDS - EVAL_SEED_OFFSET}")
-    env_kwargs = dict(env_kwargs or {})
     if record is None:
-        record = dict(algo=algo, env=env_id, env_kwargs=env_kwargs, timesteps=timesteps, n_envs=n_envs,
-                      seed=seed, her=her, hyperparams=hyperparams, eval_freq=eval_freq,
+        record = dict(algo=algo, env=env_id, env_kwargs=dict(env_kwargs or {}), timesteps=timesteps,
+                      n_envs=n_envs, seed=seed, her=her, hyperparams=hyperparams, eval_freq=eval_freq,
                       eval_episodes=eval_episodes, out=out)
-    params = load_hyperparams(algo, env_id, hyperparams)
-    if timesteps is not None:
-        params["total_timesteps"] = timesteps
-    if n_envs is not None:
-        params["n_envs"] = n_envs
+    if resume is not None:
+        run = Path(resume)
+        if not (run / "config.yml").is_file():
+            raise ConfigError(f"resume={str(run)!r} is not a run folder (no config.yml)")
+        params = yaml.safe_load((run / "config.yml").read_text())
+        if timesteps is not None:  # extend (or shorten) the run
+            params["total_timesteps"] = timesteps
+            (run / "config.yml").write_text(yaml.safe_dump(params))
+    else:
+        params = load_hyperparams(algo, env_id, hyperparams)
+        if timesteps is not None:
+            params["total_timesteps"] = timesteps
+        if n_envs is not None:
+            params["n_envs"] = n_envs
+        params["env_kwargs"] = {**(params.get("env_kwargs") or {}), **(env_kwargs or {})}
+    env_kwargs = dict(params.get("env_kwargs") or {})
     her = her or bool(params.get("her", False))
     if her and (algo == "ppo" or env_kwargs.get("obs_mode") != "goal"):
-        raise ConfigError("--her needs --algo sac|td3 and --env-kwargs obs_mode=goal")
+        raise ConfigError("--her needs --algo sac|td3|tqc and --env-kwargs obs_mode=goal")
 
     n_envs = int(params.get("n_envs", 1))
-    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs)  # checks env_kwargs
+    vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
+        if n_envs > 1 else {}
+    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, **vec_kwargs)  # checks them
     eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs)
-    run = next_run_dir(Path(out), algo, env_id)
-    (run / "config.yml").write_text(yaml.safe_dump(params))
-    (run / "args.yml").write_text(yaml.safe_dump({k: str(v) if isinstance(v, Path) else v
-                                                  for k, v in record.items()}))
+    if resume is None:
+        run = next_run_dir(Path(out), algo, env_id)
+        (run / "config.yml").write_text(yaml.safe_dump(params))
+        (run / "args.yml").write_text(yaml.safe_dump({k: str(v) if isinstance(v, Path) else v
+                                                      for k, v in record.items()}))
     normalize = bool(params.get("normalize", False)) and not her
+    checkpoint, stats = _latest_checkpoint(run) if resume is not None else (None, None)
+    if resume is not None and checkpoint is None:
+        raise ConfigError(f"resume={str(run)!r}: no checkpoint in {run / 'checkpoints'}")
     if normalize:
-        env = VecNormalize(env, norm_obs=True, norm_reward=True, gamma=params.get("gamma", 0.99))
+        env = VecNormalize.load(str(stats), env) if stats else \
+            VecNormalize(env, norm_obs=True, norm_reward=True, gamma=params.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
-    model = build_model(algo, env, params, seed, her)
-    callback = SyncNormalizeEval(eval_env, env if normalize else None,
-                                 best_model_save_path=str(run), log_path=str(run),
-                                 eval_freq=max(eval_freq // n_envs, 1), n_eval_episodes=eval_episodes,
-                                 deterministic=True,
-                                 callback_on_new_best=SaveNormalizeWithBest(env if normalize else None,
-                                                                            run / "vecnormalize.pkl"))
-    model.learn(total_timesteps=int(params["total_timesteps"]), callback=callback)
+    tensorboard = str(run / "tb") if _has_tensorboard() else None
+    if checkpoint is not None:
+        model = algo_class(algo).load(checkpoint, env=env, device="cpu", tensorboard_log=tensorboard)
+    else:
+        model = build_model(algo, env, params, seed, her, verbose=verbose, tensorboard_log=tensorboard)
+    total = int(params["total_timesteps"])
+    every = int(checkpoint_freq or params.get("checkpoint_freq", max(total // 4, 1)))
+    callbacks = [
+        SyncNormalizeEval(eval_env, env if normalize else None, best_model_save_path=str(run),
+                          log_path=str(run), eval_freq=max(eval_freq // n_envs, 1),
+                          n_eval_episodes=eval_episodes, deterministic=True,
+                          callback_on_new_best=SaveNormalizeWithBest(env if normalize else None,
+                                                                     run / "vecnormalize.pkl")),
+        CheckpointCallback(save_freq=max(every // n_envs, 1), save_path=str(run / "checkpoints"),
+                           save_vecnormalize=normalize),
+    ]
+    if progress:
+        callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
+    start, done = time.perf_counter(), model.num_timesteps
+    model.learn(total_timesteps=max(total - done, 0), callback=CallbackList(callbacks),
+                reset_num_timesteps=checkpoint is None, tb_log_name=algo)
+    wall = time.perf_counter() - start
     model.save(run / "model")
     if normalize:  # the final model's statistics, beside model.zip
         env.save(str(run / "vecnormalize_final.pkl"))
+    steps = model.num_timesteps - done
+    timing = {"wall_seconds": round(wall, 1), "env_steps": int(steps),
+              "env_steps_per_second": round(steps / max(wall, 1e-9), 1), "n_envs": n_envs,
+              "resumed_from_steps": int(done)}
+    (run / "timing.yml").write_text(yaml.safe_dump(timing))
+    env.close()
+    eval_env.close()
     return run
+
+
+def _latest_checkpoint(run: Path) -> tuple[Path | None, Path | None]:
+    """(newest ``checkpoints/rl_model_<N>_steps.zip``, its VecNormalize stats or None)."""
+    zips = (run / "checkpoints").glob("rl_model_*_steps.zip")
+    found = sorted(((int(p.stem.split("_")[-2]), p) for p in zips), key=lambda item: item[0])
+    if not found:
+        return None, None
+    steps, path = found[-1]
+    stats = run / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl"
+    return path, stats if stats.is_file() else None
+
+
+def _has_tensorboard() -> bool:
+    try:
+        import tensorboard  # noqa: F401
+    except ImportError:
+        return False
+    return True
