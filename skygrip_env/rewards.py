@@ -4,12 +4,13 @@ Dense reward (per agent step)::
 
     reward_distance     +1.0 * (1 - tanh(e / 0.3 m))   e = end-effector error (m)
     reward_precision    +0.5 * exp(-(e / 0.05 m)^2)
+    reward_fine         +0.5 * exp(-(e / 0.01 m)^2)       sub-centimetre precision
     reward_action_rate  -0.02 * |a - a_prev|^2          normalized actions
     reward_tilt         -0.1 * (1 - cos tilt)
     reward_failure      -10 on crash, flower contact, leaving the room, non-finite physics
     reward_success      once, when the hold completes: +5, or, when that ends the
                         episode, the goal reward of a perfect hold for the steps left
-                        (1.5 per step, at least 5)
+                        (2.0 per step, at least 5)
 
 The goal terms are positive, so ending an episode early (a crash, touching the
 flower) always forfeits reward, and the success bonus makes ending it by success
@@ -28,6 +29,10 @@ _W_DISTANCE = 1.0  # at zero error, decays with DISTANCE_SCALE
 _DISTANCE_SCALE = 0.3  # m
 _W_PRECISION = 0.5  # bonus at zero error, decays with PRECISION_SCALE
 _PRECISION_SCALE = 0.05  # m
+# Why a second, finer bell: under the 5 cm one alone, learned hover policies settled
+# at ~2 cm (its slope is small there); this one pays for the last centimetre.
+_W_FINE = 0.5
+_FINE_SCALE = 0.01  # m
 _W_ACTION_RATE = 0.02  # per squared change of the normalized action
 _W_TILT = 0.1  # per (1 - cos tilt)
 _FAILURE_PENALTY = 10.0
@@ -48,11 +53,12 @@ def goal_terms(error: np.ndarray) -> dict[str, np.ndarray]:
     return {
         "reward_distance": _W_DISTANCE * (1.0 - np.tanh(error / _DISTANCE_SCALE)),
         "reward_precision": _W_PRECISION * np.exp(-((error / _PRECISION_SCALE) ** 2)),
+        "reward_fine": _W_FINE * np.exp(-((error / _FINE_SCALE) ** 2)),
     }
 
 
 #: Largest goal reward of one step (zero error).
-MAX_GOAL_REWARD = _W_DISTANCE + _W_PRECISION
+MAX_GOAL_REWARD = _W_DISTANCE + _W_PRECISION + _W_FINE
 
 
 def success_bonus(steps_left: int | None) -> float:

@@ -20,7 +20,7 @@ from skygrip_env import OBS_MODES as ENV_OBS_MODES
 OBS_MODES = ("state", "rgbd", "goal")
 INFO_KEYS = ("is_success", "ee_error", "ee_pos", "target_pos", "uav_pos", "uav_quat",
              "flower_contact", "termination_reason")
-DENSE_TERMS = {"reward_distance", "reward_precision", "reward_action_rate", "reward_tilt",
+DENSE_TERMS = {"reward_distance", "reward_precision", "reward_fine", "reward_action_rate", "reward_tilt",
                "reward_failure", "reward_success"}
 # stable-baselines3 takes every 3-D Box for an image; metric float32 depth is not one, by design.
 SB3_DEPTH_WARNINGS = ("observation depth is an image but its `dtype` is (float32)",
@@ -231,6 +231,7 @@ def test_dense_reward_terms_follow_the_documented_formulas(env_id, make_env, pla
     error = info["ee_error"]
     assert info["reward_distance"] == pytest.approx(1.0 - np.tanh(error / 0.3), rel=1e-9)
     assert info["reward_precision"] == pytest.approx(0.5 * np.exp(-(error / 0.05) ** 2), rel=1e-9)
+    assert info["reward_fine"] == pytest.approx(0.5 * np.exp(-(error / 0.01) ** 2), rel=1e-9, abs=1e-300)
     assert info["reward_action_rate"] == pytest.approx(
         -0.02 * np.sum((np.clip(action, -1, 1) - previous) ** 2), rel=1e-5)
     up_z = quat_z_of(info["uav_quat"])
@@ -293,8 +294,8 @@ def test_success_terminates_after_hold(env_id, make_env, place_vehicle, hover_ac
     assert info["termination_reason"] == "success"
     # Ending the episode by success is worth a perfect hold for the steps left.
     steps_left = env.spec.max_episode_steps - 1
-    assert info["reward_success"] == pytest.approx(1.5 * steps_left)
-    assert reward > 1.5 * steps_left
+    assert info["reward_success"] == pytest.approx(2.0 * steps_left)
+    assert reward > 2.0 * steps_left
 
 
 # --------------------------------------------------------------------------- vector envs, pickling
