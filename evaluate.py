@@ -4,8 +4,10 @@
         [--env-kwargs obs_mode=rgbd wind_speed=1.0] [--perception classical|learned] [--workers N] \
         [--json out.json] [--plot DIR] [--video DIR] [--logs DIR]
 
-``--agent`` is ``expert``, ``random``, ``zero`` or ``sb3:PATH`` (a saved
-stable-baselines3 model; ``sb3:ALGO:PATH`` names the algorithm, default PPO).
+``--agent`` is ``expert``, ``random``, ``zero``, ``sb3:PATH`` (a saved
+stable-baselines3 model; ``sb3:ALGO:PATH`` names the algorithm, default PPO) or
+``pretrained:NAME`` (a policy shipped for ``--env``: ``rl``, the best RL one, or
+an algorithm such as ``ppo``; an unknown NAME lists the shipped ones).
 Episode i uses seed ``seed + i``; ``--workers`` processes (default: the cores) play
 them with the same results as one. An episode's outcome is ``info["is_success"]``
 at its last step, as stable-baselines3 and rl-zoo read it: the end-effector
@@ -32,7 +34,8 @@ from skygrip_agents.statistics import format_table
 def build_parser() -> cli.ArgumentParser:
     p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
     cli.add_env_arguments(p)
-    p.add_argument("--agent", default="expert", help="expert | random | zero | sb3:PATH")
+    p.add_argument("--agent", default="expert", help="expert | random | zero | sb3:PATH | pretrained:NAME "
+                   "(a shipped policy for --env: rl, ppo, ...)")
     p.add_argument("--episodes", type=cli.positive_int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--perception", default="classical", choices=PERCEPTIONS,

@@ -1,8 +1,10 @@
 """Agents to score beside the expert, and ``make_agent``: an agent from its command-line name.
 
 Every agent has ``reset(seed)`` and ``act(obs) -> action``. Names: ``expert``,
-``random``, ``zero`` or ``sb3:PATH`` (a saved stable-baselines3 model;
-``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``).
+``random``, ``zero``, ``sb3:PATH`` (a saved stable-baselines3 model;
+``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``)
+or ``pretrained:NAME`` (a policy shipped with the package for the env's id: ``rl``,
+the best RL policy, or an algorithm; see :mod:`skygrip_agents.pretrained`).
 """
 
 from __future__ import annotations
@@ -15,9 +17,9 @@ import numpy as np
 from skygrip_env import ConfigError, check_choice
 
 __all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "AGENT_NAMES",
-           "PERCEPTIONS"]
+           "PERCEPTIONS", "make_pretrained"]
 
-AGENT_NAMES = ("expert", "random", "zero", "sb3:PATH")
+AGENT_NAMES = ("expert", "random", "zero", "sb3:PATH", "pretrained:NAME")
 PERCEPTIONS = ("classical", "learned")  # the expert's detectors in obs_mode="rgbd"
 
 
@@ -48,46 +50,51 @@ class ZeroAgent:
 
 
 class SB3Agent:
-    """A saved stable-baselines3 model, with the VecNormalize statistics saved beside it.
+    """A saved stable-baselines3 (or sb3-contrib ``tqc``) model, with the VecNormalize statistics beside it.
 
     ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
-    folder's ``args.yml`` (written by train.py), else PPO is assumed. A missing or
-    unreadable model raises :class:`skygrip_env.ConfigError`.
+    folder's ``args.yml`` (written by train.py), else PPO is assumed. The statistics
+    are ``vecnormalize_final.pkl`` beside ``model.zip``, else ``vecnormalize.pkl``
+    (saved with ``best_model.zip``), if present (``stats=True``, the default); else
+    ``stats`` names the file (``None``: no normalization). A missing or unreadable
+    model raises :class:`skygrip_env.ConfigError`.
     """
 
-    def __init__(self, spec: str) -> None:
+    def __init__(self, spec: str, *, stats: Path | str | None | bool = True) -> None:
         try:
-            import stable_baselines3 as sb3
+            import stable_baselines3  # noqa: F401
         except ImportError as exc:
             raise ConfigError(f"agent sb3:{spec} needs stable-baselines3 (pip install 'skygrip[train]')") \
                 from exc
 
         algo, sep, path = spec.partition(":")
-        if not sep or not hasattr(sb3, algo.upper()):
+        if not sep or not _is_algo(algo):
             if sep and not Path(spec).exists():
-                raise ConfigError(f"agent sb3:{spec}: unknown algorithm {algo!r}; use ppo, sac, td3, ...")
+                raise ConfigError(f"agent sb3:{spec}: unknown algorithm {algo!r}; "
+                                  "use ppo, sac, td3, tqc, ...")
             algo, path = self._algo_from_run(Path(spec)), spec
         # stable-baselines3 also opens PATH.zip when PATH is given without its suffix.
         if not (Path(path).is_file() or Path(f"{path}.zip").is_file()):
             raise ConfigError(f"agent sb3:{spec}: no model file {path}")
-        cls = getattr(sb3, algo.upper(), None)
-        if cls is None:
-            raise ConfigError(f"agent sb3:{spec}: unknown algorithm {algo!r} (from args.yml)")
+        cls = _algo_class(algo, f"agent sb3:{spec}")
         try:
             self.model = cls.load(path, device="cpu")
         except Exception as exc:  # a corrupted or foreign file: zip, JSON, pickle or torch errors
             raise ConfigError(f"agent sb3:{spec}: cannot load {path} as a {algo.upper()} model: "
                               f"{type(exc).__name__}: {exc}") from exc
+        self.algo = algo.lower()
         self._normalize = None
-        name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
-        stats = Path(path).with_name(name)
-        if stats.is_file():
+        if stats is True:
+            name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
+            stats = Path(path).with_name(name)
+            stats = stats if stats.is_file() else None
+        if stats:
             import pickle
 
             try:
                 with open(stats, "rb") as f:
                     self._normalize = pickle.load(f)
-            except Exception as exc:  # truncated or not a pickle
+            except Exception as exc:  # missing, truncated or not a pickle
                 raise ConfigError(f"agent sb3:{spec}: cannot read the normalization statistics {stats}: "
                                   f"{type(exc).__name__}: {exc}") from exc
 
@@ -114,10 +121,37 @@ class SB3Agent:
         return action
 
 
-def check_agent_name(name: str) -> str:
+_CONTRIB = {"tqc": "TQC"}  # sb3-contrib algorithms, imported on first use
+
+
+def _is_algo(name: str) -> bool:
+    import stable_baselines3 as sb3
+
+    return name.lower() in _CONTRIB or hasattr(sb3, name.upper())
+
+
+def _algo_class(algo: str, what: str):
+    """The model class of ``algo``: stable-baselines3's, or sb3-contrib's for ``tqc``."""
+    if algo.lower() in _CONTRIB:
+        try:
+            import sb3_contrib
+        except ImportError as exc:
+            raise ConfigError(f"{what}: algorithm {algo!r} needs sb3-contrib (pip install sb3-contrib)") \
+                from exc
+        return getattr(sb3_contrib, _CONTRIB[algo.lower()])
+    import stable_baselines3 as sb3
+
+    cls = getattr(sb3, algo.upper(), None)
+    if cls is None:
+        raise ConfigError(f"{what}: unknown algorithm {algo!r} (from args.yml)")
+    return cls
+
+
+def check_agent_name(name: str, env_id: str | None = None) -> str:
     """Return ``name`` if it names an agent (see :data:`AGENT_NAMES`), else raise ConfigError.
 
-    For ``sb3:...`` the model file must exist (it is not loaded here).
+    For ``sb3:...`` the model file must exist (it is not loaded here); for
+    ``pretrained:NAME`` with ``env_id`` given, the policy must be shipped for it.
     """
     if name in ("expert", "random", "zero"):
         return name
@@ -128,7 +162,22 @@ def check_agent_name(name: str) -> str:
         if not any(Path(c).is_file() for c in candidates):
             raise ConfigError(f"agent {name}: no model file {path if sep else spec}")
         return name
-    raise ConfigError(f"agent {name!r} is unknown; use expert, random, zero or sb3:PATH")
+    if name.startswith("pretrained:") and len(name) > len("pretrained:"):
+        if env_id is not None:
+            from skygrip_agents.pretrained import policy_dir
+
+            policy_dir(env_id, name.partition(":")[2])
+        return name
+    raise ConfigError(f"agent {name!r} is unknown; use expert, random, zero, sb3:PATH or pretrained:NAME")
+
+
+def make_pretrained(name: str, env_id: str) -> SB3Agent:
+    """The shipped policy ``name`` (``rl`` or an algorithm) for ``env_id`` as an :class:`SB3Agent`."""
+    from skygrip_agents.pretrained import policy_algo, policy_dir
+
+    folder = policy_dir(env_id, name)
+    stats = folder / "vecnormalize.pkl"
+    return SB3Agent(f"{policy_algo(folder)}:{folder / 'model.zip'}", stats=stats if stats.is_file() else None)
 
 
 def make_agent(name: str, env: gym.Env, perception: str = "classical"):
@@ -146,4 +195,8 @@ def make_agent(name: str, env: gym.Env, perception: str = "classical"):
         return ExpertAgent.for_env(env.spec.id if env.spec else "", unwrapped.obs_mode, unwrapped.action_mode,
                                    control_dt=unwrapped.control_dt, image_size=unwrapped.image_size,
                                    standoff=unwrapped.standoff, perception=perception)
+    if name.startswith("pretrained:"):
+        if env.spec is None:
+            raise ConfigError(f"agent {name}: the env has no registered id to pick a shipped policy by")
+        return make_pretrained(name.partition(":")[2], env.spec.id)
     return SB3Agent(name[4:])

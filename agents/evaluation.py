@@ -147,7 +147,7 @@ def evaluate(env_id: str, agent: str = "expert", episodes: int = 100, seed: int 
         raise ConfigError(f"episodes={episodes!r} must be an integer >= 1")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers={workers!r} must be an integer >= 1")
-    check_agent_name(agent)
+    check_agent_name(agent, env_id)  # a shipped policy's name is checked against env_id here
     kwargs = dict(env_kwargs or {})
     if video:
         kwargs.setdefault("render_mode", "rgb_array")

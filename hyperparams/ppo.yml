@@ -1,4 +1,5 @@
-# PPO hyperparameters keyed by env id (rl-baselines3-zoo style). "default" applies to every id.
+# PPO hyperparameters keyed by env id (rl-baselines3-zoo style). "default" applies to every id;
+# `env_kwargs` are documented env constructor arguments of the recipe (evaluation uses the defaults).
 default:
   policy: MlpPolicy
   n_envs: 8
@@ -14,6 +15,12 @@ default:
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-1.0)"
 SkyGrip-Hover-v0:
-  total_timesteps: 1000000
+  total_timesteps: 800000
+  # Train on whole 10 s episodes: the dense reward then pays for holding precisely, not
+  # only for reaching the 5 cm ball once (the default ends the episode when the hold completes).
+  env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
-  total_timesteps: 1000000
+  total_timesteps: 1500000
+  env_kwargs: {terminate_on_success: false}
+SkyGrip-Approach-v0:
+  total_timesteps: 3000000

@@ -23,7 +23,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_hyperparams_merge_default_and_env_section():
     params = load_hyperparams("ppo", "SkyGrip-Hover-v0")
-    assert params["total_timesteps"] == 1_000_000  # env override
+    assert params["total_timesteps"] == 800_000  # env override
+    assert params["env_kwargs"] == {"terminate_on_success": False}  # the recipe's env arguments
     assert params["n_steps"] == 256  # from default
     assert parse_policy_kwargs("dict(net_arch=dict(pi=[8], vf=[8]), log_std_init=-1.0)") == {
         "net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -1.0}
@@ -178,3 +179,36 @@ def test_cli_errors_are_one_line(tmp_path, args, message):
     assert result.returncode == 1, result.stderr
     assert len(lines) == 1 and lines[0].startswith("error: ") and message in lines[0], result.stderr
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_resume_continues_from_the_newest_checkpoint(tmp_path):
+    """A run stopped early resumes in its own folder from its checkpoint, and can be extended."""
+    run = train("ppo", ENV, seed=1, out=tmp_path, checkpoint_freq=256, progress=False, **TINY_KWARGS)
+    checkpoints = sorted((run / "checkpoints").glob("rl_model_*_steps.zip"))
+    assert checkpoints and (run / "checkpoints" / "rl_model_vecnormalize_512_steps.pkl").is_file()
+    timing = yaml.safe_load((run / "timing.yml").read_text())
+    assert timing["env_steps"] == 512 and timing["env_steps_per_second"] > 0
+    assert (run / "tb").is_dir()  # TensorBoard logs
+    resumed = train("ppo", ENV, resume=run, timesteps=1024, progress=False)
+    assert resumed == run
+    from stable_baselines3 import PPO
+
+    assert PPO.load(run / "model.zip", device="cpu").num_timesteps == 1024
+    timing = yaml.safe_load((run / "timing.yml").read_text())
+    assert timing["resumed_from_steps"] == 512 and timing["env_steps"] == 512
+    assert yaml.safe_load((run / "config.yml").read_text())["total_timesteps"] == 1024
+    with pytest.raises(ConfigError, match="resume"):
+        train("ppo", ENV, resume=tmp_path / "nothing-here", progress=False)
+
+
+@pytest.mark.slow
+def test_tqc_from_sb3_contrib_trains(tmp_path):
+    recipe = tmp_path / "tqc.yml"
+    recipe.write_text(yaml.safe_dump({"default": {"policy": "MlpPolicy", "total_timesteps": 300,
+                                                  "learning_starts": 100, "batch_size": 32,
+                                                  "policy_kwargs": "dict(net_arch=[32, 32], n_critics=2)"}}))
+    run = train("tqc", ENV, seed=0, out=tmp_path, hyperparams=recipe, eval_freq=300, eval_episodes=1,
+                progress=False)
+    agent = SB3Agent(str(run / "model.zip"))
+    assert type(agent.model).__name__ == "TQC" and agent.model.num_timesteps == 300

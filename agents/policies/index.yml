@@ -1,0 +1,8 @@
+# The best from-scratch RL policy shipped for each env id, as `pretrained:rl` resolves it
+# (see skygrip_agents.pretrained). Each entry names a folder <env_id>/<algo>/ beside this file:
+#
+#   SkyGrip-Hover-v0:
+#     rl: ppo
+#
+# No policies are shipped yet.
+{}

@@ -1,0 +1,17 @@
+# TQC + HER on goal observations (train.py --algo tqc --hyperparams hyperparams/tqc_her.yml).
+default:
+  policy: MultiInputPolicy
+  her: true
+  n_envs: 1
+  total_timesteps: 500000
+  normalize: false
+  learning_rate: 7.3e-4
+  buffer_size: 1000000
+  batch_size: 512
+  learning_starts: 5000
+  gamma: 0.98
+  tau: 0.02
+  train_freq: 8
+  gradient_steps: 8
+  policy_kwargs: "dict(net_arch=[256, 256], n_critics=2)"
+  env_kwargs: {obs_mode: goal}

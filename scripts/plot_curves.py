@@ -1,0 +1,179 @@
+"""Learning curves of train.py's runs: evaluation success rate vs env steps, one figure per env id.
+
+    python scripts/plot_curves.py RUNS_DIR [--out DIR] [--band minmax|std]
+
+Reads every ``RUNS_DIR/<algo>/<env>_<n>/evaluations.npz`` (written by the
+EvalCallback during training: ``timesteps``, and ``successes``, one row of 0/1 per
+evaluation) with the run's ``args.yml`` (algo, env, seed). A run's curve is the
+success rate of each evaluation (the mean of its row) against env steps; each
+algorithm's line is the mean over its runs (seeds) on the env steps of its
+shortest run, with a shaded min-max band (``--band std``: mean +- one standard
+deviation). Writes ``<out>/<env_id>_success.png`` (default out: ``RUNS_DIR/plots``)
+and prints the final success rate per algorithm and env (mean +- std over seeds of
+each run's last evaluation).
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from skygrip_agents.cli import ArgumentParser, exit_on_error
+from skygrip_env import ConfigError
+
+__all__ = ["Curve", "load_runs", "group_curves", "plot_env", "final_table", "format_final_table", "main"]
+
+
+@dataclass
+class Curve:
+    """One run's evaluations: ``timesteps`` (env steps) and ``success`` (rate in [0, 1]) per evaluation."""
+
+    algo: str
+    env_id: str
+    seed: int | None
+    run: Path
+    timesteps: np.ndarray
+    success: np.ndarray
+
+
+def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
+    """Every run under ``runs_dir`` with evaluations; and notes on the runs skipped (no successes, ...).
+
+    A missing folder, or no ``evaluations.npz`` at all, raises :class:`skygrip_env.ConfigError`.
+    """
+    import yaml
+
+    runs_dir = Path(runs_dir)
+    if not runs_dir.is_dir():
+        raise ConfigError(f"runs folder {runs_dir} does not exist")
+    files = sorted(runs_dir.glob("*/*/evaluations.npz"))
+    if not files:
+        raise ConfigError(f"no {runs_dir}/<algo>/<env>_<n>/evaluations.npz found")
+    curves, skipped = [], []
+    for path in files:
+        run = path.parent
+        record = {}
+        if (run / "args.yml").is_file():
+            try:
+                record = yaml.safe_load((run / "args.yml").read_text()) or {}
+            except yaml.YAMLError as exc:
+                raise ConfigError(f"cannot read {run / 'args.yml'}: {exc}") from exc
+        algo = str(record.get("algo") or run.parent.name)
+        env_id = str(record.get("env") or run.name.rsplit("_", 1)[0])
+        seed = record.get("seed")
+        try:
+            with np.load(path) as data:
+                timesteps = np.asarray(data["timesteps"], dtype=float)
+                successes = np.asarray(data["successes"], dtype=float) if "successes" in data else None
+        except Exception as exc:  # truncated, not an npz, no timesteps
+            raise ConfigError(f"cannot read {path}: {type(exc).__name__}: {exc}") from exc
+        if successes is None or successes.size == 0:
+            skipped.append(f"{run}: no successes recorded (the env reports no info['is_success'])")
+            continue
+        n = min(len(timesteps), len(successes))
+        if n == 0:
+            skipped.append(f"{run}: no evaluations yet")
+            continue
+        curves.append(Curve(algo, env_id, None if seed is None else int(seed), run, timesteps[:n],
+                            successes[:n].reshape(n, -1).mean(axis=1)))
+    return curves, skipped
+
+
+def group_curves(curves: list[Curve]) -> dict[str, dict[str, list[Curve]]]:
+    """env id -> algo -> its runs, both sorted by name, runs by seed."""
+    groups: dict[str, dict[str, list[Curve]]] = {}
+    for c in curves:
+        groups.setdefault(c.env_id, {}).setdefault(c.algo, []).append(c)
+    return {env: {algo: sorted(runs, key=lambda c: (c.seed is None, c.seed or 0, str(c.run)))
+                  for algo, runs in sorted(algos.items())} for env, algos in sorted(groups.items())}
+
+
+def _aligned(runs: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
+    """The env steps of the shortest run and every run's success interpolated there (runs x steps)."""
+    grid = min((c.timesteps for c in runs), key=lambda t: t[-1])
+    return grid, np.stack([np.interp(grid, c.timesteps, c.success) for c in runs])
+
+
+def plot_env(env_id: str, algos: dict[str, list[Curve]], path: Path, band: str = "minmax") -> Path:
+    """Write the figure of one env: mean success per algorithm with a min-max (or +-std) band."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    try:
+        for algo, runs in algos.items():
+            grid, rates = _aligned(runs)
+            mean = rates.mean(axis=0)
+            if band == "std":
+                lo, hi = np.clip(mean - rates.std(axis=0), 0, 1), np.clip(mean + rates.std(axis=0), 0, 1)
+            else:
+                lo, hi = rates.min(axis=0), rates.max(axis=0)
+            n = len(runs)
+            (line,) = ax.plot(grid, mean, label=f"{algo} ({n} seed{'s' if n != 1 else ''})")
+            ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
+        ax.set(xlabel="env steps", ylabel="success rate (evaluation episodes)", ylim=(-0.02, 1.02),
+               title=f"{env_id}: mean over seeds, {'min-max' if band != 'std' else '+-1 std'} band")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="lower right")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+    finally:
+        plt.close(fig)
+    return path
+
+
+def final_table(groups: dict[str, dict[str, list[Curve]]]) -> list[dict]:
+    """Per env and algo: seeds, env steps of the last evaluation, final success mean / std over seeds."""
+    rows = []
+    for env_id, algos in groups.items():
+        for algo, runs in algos.items():
+            finals = np.array([c.success[-1] for c in runs])
+            rows.append({"env": env_id, "algo": algo, "seeds": [c.seed for c in runs],
+                         "final_steps": [int(c.timesteps[-1]) for c in runs],
+                         "final_success_mean": float(finals.mean()), "final_success_std": float(finals.std()),
+                         "best_success_mean": float(_aligned(runs)[1].mean(axis=0).max())})
+    return rows
+
+
+def format_final_table(rows: list[dict]) -> str:
+    """A markdown table of :func:`final_table`."""
+    lines = ["| env | algo | seeds | env steps (last eval) | final success | best mean success |",
+             "|---|---|---|---|---|---|"]
+    for r in rows:
+        steps = sorted(set(r["final_steps"]))
+        steps_text = str(steps[0]) if len(steps) == 1 else f"{steps[0]}-{steps[-1]}"
+        seeds = ",".join("?" if s is None else str(s) for s in r["seeds"])
+        lines.append(f"| {r['env']} | {r['algo']} | {len(r['seeds'])} ({seeds}) | {steps_text} | "
+                     f"{100 * r['final_success_mean']:.1f}% +- {100 * r['final_success_std']:.1f}% | "
+                     f"{100 * r['best_success_mean']:.1f}% |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> list[dict]:
+    p = ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("runs", type=Path, metavar="RUNS_DIR", help="train.py's --out folder (runs/)")
+    p.add_argument("--out", type=Path, help="folder for the figures (default: RUNS_DIR/plots)")
+    p.add_argument("--band", choices=("minmax", "std"), default="minmax", help="the shaded band over seeds")
+    args = p.parse_args(argv)
+    with exit_on_error():
+        curves, skipped = load_runs(args.runs)
+        for note in skipped:
+            print(f"skipped {note}", file=sys.stderr)
+        if not curves:
+            raise ConfigError(f"no run under {args.runs} recorded successes")
+        groups = group_curves(curves)
+        out = args.out or args.runs / "plots"
+        for env_id, algos in groups.items():
+            print(f"wrote {plot_env(env_id, algos, out / f'{env_id}_success.png', args.band)}")
+        rows = final_table(groups)
+        print(format_final_table(rows))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
