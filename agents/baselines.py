@@ -121,30 +121,20 @@ class SB3Agent:
         return action
 
 
-_CONTRIB = {"tqc": "TQC"}  # sb3-contrib algorithms, imported on first use
-
-
 def _is_algo(name: str) -> bool:
     import stable_baselines3 as sb3
 
-    return name.lower() in _CONTRIB or hasattr(sb3, name.upper())
+    return name.lower() == "tqc" or isinstance(getattr(sb3, name.upper(), None), type)
 
 
 def _algo_class(algo: str, what: str):
-    """The model class of ``algo``: stable-baselines3's, or sb3-contrib's for ``tqc``."""
-    if algo.lower() in _CONTRIB:
-        try:
-            import sb3_contrib
-        except ImportError as exc:
-            raise ConfigError(f"{what}: algorithm {algo!r} needs sb3-contrib (pip install sb3-contrib)") \
-                from exc
-        return getattr(sb3_contrib, _CONTRIB[algo.lower()])
-    import stable_baselines3 as sb3
+    """The model class of ``algo`` (stable-baselines3's, or sb3-contrib's for ``tqc``)."""
+    from skygrip_agents.training import algo_class
 
-    cls = getattr(sb3, algo.upper(), None)
-    if cls is None:
-        raise ConfigError(f"{what}: unknown algorithm {algo!r} (from args.yml)")
-    return cls
+    try:
+        return algo_class(algo.lower())
+    except ConfigError as exc:
+        raise ConfigError(f"{what}: {exc} (from args.yml)") from None
 
 
 def check_agent_name(name: str, env_id: str | None = None) -> str:

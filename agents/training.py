@@ -90,9 +90,11 @@ def algo_class(algo: str):
         return TQC
     import stable_baselines3 as sb3
 
-    if algo not in ALGOS:
-        raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)}")
-    return getattr(sb3, algo.upper())
+    cls = getattr(sb3, algo.upper(), None)  # any stable-baselines3 algorithm loads (a2c, ddpg, ...)
+    if not isinstance(cls, type):
+        raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)} "
+                          "or another stable-baselines3 algorithm")
+    return cls
 
 
 def parse_policy_kwargs(text: str) -> dict:
@@ -165,7 +167,9 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     n_envs = int(params.get("n_envs", 1))
     vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
         if n_envs > 1 else {}
-    env = make_vec_env(env_id, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs, **vec_kwargs)  # checks them
+    # "skygrip_env:" makes each subprocess import skygrip_env (which registers the ids) before gym.make.
+    env = make_vec_env(f"skygrip_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
+                       **vec_kwargs)  # checks env_kwargs
     eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs)
     if resume is None:
         run = next_run_dir(Path(out), algo, env_id)

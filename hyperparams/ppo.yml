@@ -15,12 +15,12 @@ default:
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-1.0)"
 SkyGrip-Hover-v0:
-  total_timesteps: 800000
+  total_timesteps: 400000
   # Train on whole 10 s episodes: the dense reward then pays for holding precisely, not
   # only for reaching the 5 cm ball once (the default ends the episode when the hold completes).
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
-  total_timesteps: 1500000
+  total_timesteps: 1000000
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
   total_timesteps: 3000000

@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_hyperparams_merge_default_and_env_section():
     params = load_hyperparams("ppo", "SkyGrip-Hover-v0")
-    assert params["total_timesteps"] == 800_000  # env override
+    assert params["total_timesteps"] == 400_000  # env override
     assert params["env_kwargs"] == {"terminate_on_success": False}  # the recipe's env arguments
     assert params["n_steps"] == 256  # from default
     assert parse_policy_kwargs("dict(net_arch=dict(pi=[8], vf=[8]), log_std_init=-1.0)") == {
