@@ -21,6 +21,29 @@ ensure_gl_backend()
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
+from skygrip_env.errors import SkyGripError  # noqa: E402
+
+# Mesa's EGL hangs forever in a child forked from a process that had a GL context
+# (gym.make_vec(..., vectorization_mode="async") forks by default). A fork is
+# detected here, so the child raises a clear error instead of hanging.
+_GL_STARTED_IN: int | None = None  # pid of the process that made a GL context
+
+
+class ForkedAfterRenderingError(SkyGripError, RuntimeError):
+    """Rendering in a process forked from one that had already rendered (Mesa's EGL would hang)."""
+
+
+def _check_not_forked_after_rendering() -> None:
+    global _GL_STARTED_IN
+    pid = os.getpid()
+    if _GL_STARTED_IN is not None and _GL_STARTED_IN != pid and \
+            os.environ.get("MUJOCO_GL", "egl") == "egl":
+        raise ForkedAfterRenderingError(
+            "this process was forked from one that had already rendered with EGL, where a new GL "
+            "context hangs; start vector-env workers with 'spawn' or 'forkserver': "
+            "gym.make_vec(..., vectorization_mode='async', vector_kwargs={'context': 'spawn'})")
+    _GL_STARTED_IN = pid
+
 
 class Renderer:
     """Renders one camera to RGB (uint8 H x W x 3) and metric depth (float32 H x W).
@@ -61,6 +84,7 @@ class Renderer:
         self._far = model.vis.map.zfar * extent
 
     def _init_gl(self) -> None:
+        _check_not_forked_after_rendering()
         self._gl = mujoco.GLContext(self.width, self.height)
         self._gl.make_current()
         quality = self._model.vis.quality

@@ -415,3 +415,19 @@ def test_ending_the_episode_early_never_pays(env_id, make_env, hover_action):
     dive = hover_action.copy()
     dive[0] = -1.0  # zero thrust: falls and crashes within a second
     assert episode_return(dive) < episode_return(hover_action)
+
+
+@pytest.mark.slow
+def test_async_vector_env_forked_after_rendering_raises_instead_of_hanging():
+    """Forked workers of a process that rendered cannot make an EGL context: a clear error, no hang."""
+    parent = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
+    parent.reset(seed=0)  # renders: this process now has a GL context
+    parent.close()
+    envs = gym.make_vec("SkyGrip-Align-v0", num_envs=2, vectorization_mode="async",
+                        vector_kwargs={"context": "fork"}, obs_mode="rgbd")
+    try:
+        with pytest.raises(Exception, match="spawn") as raised:
+            envs.reset(seed=0)
+        assert "forked" in str(raised.value)
+    finally:
+        envs.close(terminate=True)
