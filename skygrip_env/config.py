@@ -56,6 +56,20 @@ def _int(low, high):
     return lambda name, value: check_int(name, value, low, high)
 
 
+def _numbers(ranges):
+    """A sequence with one number per ``(low, high)`` range."""
+    def check(name, value):
+        try:
+            values = tuple(value)
+        except TypeError:
+            raise ConfigError(f"{name}={value!r} must be {len(ranges)} numbers") from None
+        if len(values) != len(ranges):
+            raise ConfigError(f"{name}={value!r} must be {len(ranges)} numbers, got {len(values)}")
+        return tuple(check_range(f"{name}[{i}]", v, lo, hi) for i, (v, (lo, hi)) in
+                     enumerate(zip(values, ranges, strict=True)))
+    return check
+
+
 _P = Parameter
 PARAMETERS: tuple[Parameter, ...] = (
     _P("obs_mode", "state", '"state", "rgbd", "goal"', "observation type", _choice(OBS_MODES)),
@@ -81,6 +95,16 @@ PARAMETERS: tuple[Parameter, ...] = (
     _P("state_noise_std", 0.0, "0-0.5", "state noise (m; x2 velocity, x5 rates, ...)", _range(0.0, 0.5)),
     _P("depth_noise_std", None, "0-0.1", "depth noise std at 1 m (grows with z^2)", _range(0.0, 0.1)),
     _P("depth_missing_prob", None, "0-0.9", "fraction of missing depth pixels", _range(0.0, 0.9)),
+    _P("rotor_efficiency", (1.0, 1.0, 1.0, 1.0), "4 values, 0.3-1 each",
+       "thrust multiplier per rotor (loss of effectiveness)", _numbers([(0.3, 1.0)] * 4)),
+    _P("rotor_fault_time", 0.0, "0-60 s", "time at which rotor_efficiency takes effect", _range(0.0, 60.0)),
+    _P("action_latency", 0.0, "0-0.2 s", "command transport delay (rounded to the agent period)",
+       _range(0.0, 0.2)),
+    _P("mass_scale", 1.0, "0.5-2", "airframe mass and inertia multiplier", _range(0.5, 2.0)),
+    _P("camera_blackout", 0.0, "0-5 s", "one window per episode: black RGB, no depth", _range(0.0, 5.0)),
+    _P("camera_pose_error", (0.0, 0.0), "(0-0.05 m, 0-5 deg)", "per-episode camera mount error std",
+       _numbers([(0.0, 0.05), (0.0, 5.0)])),
+    _P("image_noise_std", 0.0, "0-30", "RGB noise std (0-255) + motion blur", _range(0.0, 30.0)),
 )
 NAMES = tuple(p.name for p in PARAMETERS)
 

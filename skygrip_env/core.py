@@ -23,6 +23,7 @@ from skygrip_env.camera import DepthCamera
 from skygrip_env.config import ACTION_MODES, OBS_MODES, RENDER_MODES  # noqa: F401  (re-exported)
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import ActionError
+from skygrip_env.faults import Faults, FaultSettings
 from skygrip_env.geometry import head_clearance, yaw_of_quat
 from skygrip_env.observation import ACTION_DIM, StateObserver, state_bounds
 from skygrip_env.rendering import Renderer
@@ -63,6 +64,13 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         state_noise_std: float = 0.0,
         depth_noise_std: float | None = None,
         depth_missing_prob: float | None = None,
+        rotor_efficiency: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0),
+        rotor_fault_time: float = 0.0,
+        action_latency: float = 0.0,
+        mass_scale: float = 1.0,
+        camera_blackout: float = 0.0,
+        camera_pose_error: tuple[float, float] = (0.0, 0.0),
+        image_noise_std: float = 0.0,
         **unknown: Any,
     ) -> None:
         config.check_unknown(unknown)
@@ -92,6 +100,10 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self.gust_time_constant = float(gust_time_constant)
         self._wind = Wind(self.wind_speed, self.gust_std, self.gust_time_constant)
 
+        self.faults = FaultSettings(
+            tuple(float(v) for v in rotor_efficiency), float(rotor_fault_time), float(action_latency),
+            float(mass_scale), float(camera_blackout), tuple(float(v) for v in camera_pose_error),
+            float(image_noise_std))
         self._build_model()
         self._build_spaces()
         self._camera = DepthCamera(self.model, self.image_size, self.depth_noise_std, self.depth_missing_prob)
@@ -124,6 +136,8 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self._flower_handles = [scene.FlowerHandles(m, i) for i in range(self.num_flowers)]
         self._flight = FlightStack(m, self.data, self.action_mode, self.physics_dt, self.n_substeps,
                                    self._body_id)
+        self._faults = Faults(self.faults, m, self._flight.rotor_ids, self._body_id, "quadrotor/arm_camera",
+                              self.control_dt) if self.faults.any else None
         self._observer = StateObserver(m, self.obs_mode, self._arm_qadr, self._arm_dadr, self.state_noise_std)
 
     def _build_spaces(self) -> None:
@@ -186,6 +200,8 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self._steps = 0
         self._hold = 0.0
         self._succeeded = False
+        if self._faults is not None:
+            self._faults.reset(self.np_random, self._prev_action, self._episode_seconds())
         mujoco.mj_forward(m, d)
         self._flight.rate_ctrl.reset()
         obs = self._get_obs()
@@ -198,7 +214,8 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         a = self._check_action(action)
         m, d = self.model, self.data
         self._apply_wind()
-        contact, crash = self._flight.step(a, self._contacts)
+        applied = a if self._faults is None else self._faults.command(a, self._time)
+        contact, crash = self._flight.step(applied, self._contacts)
         mujoco.mj_kinematics(m, d)  # site and body poses of the final state
         self._time += self.control_dt
         self._steps += 1
@@ -260,7 +277,11 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         (e.g. for videos) draws nothing from the env's RNG, so it leaves the
         episode unchanged.
         """
-        return self._camera.render(self.data, self.np_random if noise else None)
+        rng = self.np_random if noise else None
+        rgb, depth = self._camera.render(self.data, rng)
+        if self._faults is not None:
+            rgb, depth = self._faults.corrupt(rgb, depth, self.data, self._time, rng)
+        return rgb, depth
 
     # ------------------------------------------------------------------ info & reward
     def _get_info(self, flower_contact: bool, reason: str | None) -> dict[str, Any]:
@@ -288,12 +309,19 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             "wind_velocity": self._wind.velocity.copy(),
         }
 
+    def _episode_limit(self) -> int | None:
+        """The registered ``max_episode_steps`` (gym.make hands the unwrapped env a spec without it)."""
+        registered = gym.registry.get(self.spec.id) if self.spec is not None else None
+        return registered.max_episode_steps if registered is not None else None
+
+    def _episode_seconds(self) -> float:
+        limit = self._episode_limit()
+        return (limit or 500) * self.control_dt
+
     def _success_reward(self, just_succeeded: bool) -> float:
         if not just_succeeded:
             return 0.0
-        # gym.make hands the unwrapped env a spec without the TimeLimit: use the registered one.
-        registered = gym.registry.get(self.spec.id) if self.spec is not None else None
-        limit = registered.max_episode_steps if registered is not None else None
+        limit = self._episode_limit()
         if not (self.terminate_on_success and limit):
             return rewards.success_bonus(None)
         return rewards.success_bonus(max(limit - self._steps, 0))
