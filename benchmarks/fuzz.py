@@ -109,7 +109,8 @@ def main() -> int:
     print(f"wall time {wall:.0f} s")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"steps_per_case": args.steps, "wall_seconds": wall, "results": rows}, indent=2))
+    report = {"steps_per_case": args.steps, "wall_seconds": wall, "results": rows}
+    tmp.write_text(json.dumps(report, indent=2))
     os.replace(tmp, args.json)
     return 1 if any(r["exceptions"] or r["non_finite"] for r in rows) else 0
 

@@ -1,6 +1,6 @@
 """Resident memory over many rgbd reset + render cycles (a leak shows as steady growth).
 
-    python benchmarks/memory.py [--cycles 500] [--env SkyGrip-Align-v0] [--json benchmarks/results/memory.json]
+    python benchmarks/memory.py [--cycles 500] [--env SkyGrip-Align-v0] [--json PATH]
 
 Each cycle resets an ``obs_mode="rgbd"`` env with a new seed (which renders the
 first observation) and renders the chase view too. RSS is read from
