@@ -1,0 +1,120 @@
+"""The expert under faults and disturbances: success, contacts, crashes, clearance, per condition.
+
+    python benchmarks/faults.py [--episodes 100] [--seed 100000] [--workers N] [--only NAME ...]
+        [--json benchmarks/results/faults.json] [--plot benchmarks/results/faults.png]
+
+Each condition is the envs' default settings plus the fault named in its row (the
+table of the fault-suite issue), on the report seeds, in state observations or
+``obs_mode="rgbd"`` where the fault is a camera one. It prints success (Wilson 95%),
+flower contact and crash rates, the final-error median and the smallest
+end-effector clearance of any episode, writes JSON and a bar chart, and says how
+long it ran. A contactless pollinator may fail to pollinate; it must not touch.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+from skygrip_agents import cli  # noqa: E402
+from skygrip_agents.evaluation import default_workers, evaluate  # noqa: E402
+from skygrip_agents.statistics import summarize  # noqa: E402
+
+H, AP, AL = "SkyGrip-Hover-v0", "SkyGrip-Approach-v0", "SkyGrip-Align-v0"
+#: name -> (env kwargs, env ids, target success or None: report only)
+CONDITIONS: dict[str, tuple[dict, tuple[str, ...], float | None]] = {
+    "default (state)": ({}, (H, AP, AL), 0.99),
+    "default (rgbd)": ({"obs_mode": "rgbd"}, (AP, AL), 0.95),
+    "wind 2 m/s + gusts 1.5 m/s": ({"wind_speed": 2.0, "gust_std": 1.5}, (H, AP, AL), 0.90),
+    "wind 3 m/s + gusts 1 m/s": ({"wind_speed": 3.0, "gust_std": 1.0}, (H, AP, AL), None),
+    "one rotor at 70% from t = 1 s": ({"rotor_efficiency": (0.7, 1.0, 1.0, 1.0), "rotor_fault_time": 1.0},
+                                      (H, AL), 0.90),
+    "action latency 40 ms": ({"action_latency": 0.04}, (H, AP, AL), 0.90),
+    "mass x1.2": ({"mass_scale": 1.2}, (H, AL), 0.90),
+    "depth missing 30% (rgbd)": ({"obs_mode": "rgbd", "depth_missing_prob": 0.3}, (AP, AL), 0.90),
+    "camera blackout 1 s (rgbd)": ({"obs_mode": "rgbd", "camera_blackout": 1.0}, (AP, AL), 0.90),
+    "camera mount 1 cm / 1 deg, image noise 8 (rgbd)": (
+        {"obs_mode": "rgbd", "camera_pose_error": (0.01, 1.0), "image_noise_std": 8.0}, (AP, AL), 0.90),
+}
+
+
+def run(episodes: int, seed: int, workers: int, only: list[str] | None) -> list[dict]:
+    rows = []
+    for name, (kwargs, env_ids, target) in CONDITIONS.items():
+        if only and not any(o.lower() in name.lower() for o in only):
+            continue
+        for env_id in env_ids:
+            played = evaluate(env_id, "expert", episodes, seed, kwargs, workers=workers)
+            s = summarize(env_id, "expert", seed, played.results, played.wall_seconds)
+            rows.append({"condition": name, "env": env_id, "env_kwargs": kwargs, "target_success": target,
+                         **{k: s[k] for k in ("episodes", "success_rate", "success_ci95",
+                                              "flower_contact_rate", "crash_rate", "ee_error_final_median_m",
+                                              "ee_clearance_min_m", "wall_seconds")}})
+            print(_row(rows[-1]), flush=True)
+    return rows
+
+
+def _row(r: dict) -> str:
+    lo, hi = r["success_ci95"]
+    target = "report" if r["target_success"] is None else f">= {100 * r['target_success']:.0f}%"
+    met = "" if r["target_success"] is None else (
+        "met" if r["success_rate"] >= r["target_success"] and r["flower_contact_rate"] == 0 else "NOT met")
+    return (f"| {r['condition']} | {r['env'].split('-')[1]} | {100 * r['success_rate']:.0f}% "
+            f"({100 * lo:.0f}-{100 * hi:.0f}%) | {100 * r['flower_contact_rate']:.0f}% | "
+            f"{100 * r['crash_rate']:.0f}% | {100 * r['ee_error_final_median_m']:.2f} cm | "
+            f"{100 * r['ee_clearance_min_m']:.2f} cm | {target}, 0 contacts | {met} |")
+
+
+def plot(rows: list[dict], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [f"{r['condition']}\n{r['env'].split('-')[1]}" for r in rows]
+    fig, ax = plt.subplots(figsize=(max(8, 0.6 * len(rows)), 5))
+    x = range(len(rows))
+    ax.bar([i - 0.2 for i in x], [100 * r["success_rate"] for r in rows], 0.4, label="success")
+    ax.bar([i + 0.2 for i in x], [100 * r["flower_contact_rate"] for r in rows], 0.4, label="flower contact",
+           color="tab:red")
+    ax.set_xticks(list(x), labels, rotation=75, fontsize=7)
+    ax.set(ylabel="% of episodes", ylim=(0, 105), title="expert under faults (report seeds)")
+    ax.legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def main() -> None:
+    p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--episodes", type=cli.positive_int, default=100)
+    p.add_argument("--seed", type=int, default=100_000, help="first seed (report seeds: 100000 up)")
+    p.add_argument("--workers", type=cli.positive_int, default=default_workers())
+    p.add_argument("--only", nargs="*", help="run the conditions whose name contains one of these")
+    p.add_argument("--json", type=Path, default=Path("benchmarks/results/faults.json"))
+    p.add_argument("--plot", type=Path, default=Path("benchmarks/results/faults.png"))
+    args = p.parse_args()
+    print("| condition | env | success (Wilson 95%) | contact | crash | final err med | min clearance "
+          "| target | |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    start = time.perf_counter()
+    with cli.exit_on_error():
+        rows = run(args.episodes, args.seed, args.workers, args.only)
+    wall = time.perf_counter() - start
+    print(f"{len(rows)} rows, {args.episodes} episodes each from seed {args.seed}: {wall / 60:.1f} min")
+    args.json.parent.mkdir(parents=True, exist_ok=True)
+    tmp = args.json.with_suffix(".tmp")
+    tmp.write_text(json.dumps({"episodes": args.episodes, "seed": args.seed, "wall_seconds": wall,
+                               "rows": rows}, indent=2))
+    os.replace(tmp, args.json)
+    plot(rows, args.plot)
+    print(f"wrote {args.json} and {args.plot}")
+
+
+if __name__ == "__main__":
+    main()
