@@ -2,8 +2,9 @@
 
     python scripts/ship_policy.py runs/ppo/SkyGrip-Hover-v0_2 [--rl] [--result summary.json]
 
-Copies ``best_model.zip`` (without the optimizer state, which acting does not need)
-and its ``vecnormalize.pkl`` into ``agents/policies/<env>/<algo>/`` with the run's
+Copies ``best_model.zip`` (as ``model.zip``; SB3's loader needs the optimizer state
+it holds, ~1.8 MB for the PPO recipes) and its ``vecnormalize.pkl`` into
+``agents/policies/<env>/<algo>/`` with the run's
 ``config.yml`` and ``args.yml``, writes ``command.txt`` (the train.py command that
 made the run) and, with ``--result``, the evaluate.py summary as ``result.json``.
 ``--rl`` makes it the env's ``pretrained:rl`` in ``agents/policies/index.yml``.
@@ -49,8 +50,8 @@ def ship(run: Path, rl: bool, result: Path | None) -> Path:
     algo, env_id = str(args["algo"]), str(args["env"])
     out = POLICIES / env_id / algo
     out.mkdir(parents=True, exist_ok=True)
-    model = algo_class(algo).load(run / "best_model.zip", device="cpu")
-    model.save(out / "model.zip", exclude=["policy.optimizer", "replay_buffer"])
+    algo_class(algo).load(run / "best_model.zip", device="cpu")  # it loads
+    shutil.copyfile(run / "best_model.zip", out / "model.zip")
     for name in ("config.yml", "args.yml", "vecnormalize.pkl"):
         if (run / name).is_file():
             shutil.copyfile(run / name, out / name)

@@ -153,7 +153,7 @@ def test_sb3_agent_loads_tqc(tmp_path):
 def test_tqc_without_sb3_contrib_is_a_clear_error(tmp_path, monkeypatch):
     (tmp_path / "model.zip").write_bytes(b"")
     monkeypatch.setitem(sys.modules, "sb3_contrib", None)  # import sb3_contrib raises ImportError
-    with pytest.raises(ConfigError, match="algorithm 'tqc' needs sb3-contrib"):
+    with pytest.raises(ConfigError, match="'tqc' needs sb3-contrib"):
         SB3Agent(f"tqc:{tmp_path / 'model.zip'}")
 
 

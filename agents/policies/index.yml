@@ -4,5 +4,5 @@
 #   SkyGrip-Hover-v0:
 #     rl: ppo
 #
-# No policies are shipped yet.
-{}
+SkyGrip-Hover-v0:
+  rl: ppo
