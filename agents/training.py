@@ -167,6 +167,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     n_envs = int(params.get("n_envs", 1))
     vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
         if n_envs > 1 else {}
+    gym.make(env_id, **env_kwargs).close()  # bad kwargs fail here, in one line, not inside a worker
     # "skygrip_env:" makes each subprocess import skygrip_env (which registers the ids) before gym.make.
     env = make_vec_env(f"skygrip_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                        **vec_kwargs)  # checks env_kwargs
