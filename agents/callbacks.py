@@ -21,6 +21,25 @@ class SyncNormalizeEval(EvalCallback):
         self._normalized_eval_env = eval_env
         self._train_env = train_env
 
+    def continue_from(self, evaluations: Path) -> None:
+        """Carry on a resumed run's record: its past evaluations and its best mean reward.
+
+        Without this a resumed run's ``evaluations.npz`` would restart empty and its
+        first evaluation would replace ``best_model.zip`` whatever its score.
+        """
+        import numpy as np
+
+        if not evaluations.is_file():
+            return
+        past = np.load(evaluations)
+        self.evaluations_timesteps = [int(t) for t in past["timesteps"]]
+        self.evaluations_results = [list(r) for r in past["results"]]
+        self.evaluations_length = [list(n) for n in past["ep_lengths"]]
+        if "successes" in past:
+            self.evaluations_successes = [list(map(bool, r)) for r in past["successes"]]
+        if len(self.evaluations_results):
+            self.best_mean_reward = float(max(np.mean(r) for r in self.evaluations_results))
+
     def _on_step(self) -> bool:
         if self._train_env is not None:
             self._normalized_eval_env.obs_rms = self._train_env.obs_rms

@@ -201,6 +201,8 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         CheckpointCallback(save_freq=max(every // n_envs, 1), save_path=str(run / "checkpoints"),
                            save_vecnormalize=normalize),
     ]
+    if checkpoint is not None:
+        callbacks[0].continue_from(run / "evaluations.npz")
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
     start, done = time.perf_counter(), model.num_timesteps

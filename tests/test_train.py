@@ -190,13 +190,15 @@ def test_resume_continues_from_the_newest_checkpoint(tmp_path):
     timing = yaml.safe_load((run / "timing.yml").read_text())
     assert timing["env_steps"] == 512 and timing["env_steps_per_second"] > 0
     assert (run / "tb").is_dir()  # TensorBoard logs
-    resumed = train("ppo", ENV, resume=run, timesteps=1024, progress=False)
+    resumed = train("ppo", ENV, resume=run, timesteps=1024, progress=False, eval_freq=256, eval_episodes=1)
     assert resumed == run
     from stable_baselines3 import PPO
 
     assert PPO.load(run / "model.zip", device="cpu").num_timesteps == 1024
     timing = yaml.safe_load((run / "timing.yml").read_text())
     assert timing["resumed_from_steps"] == 512 and timing["env_steps"] == 512
+    # The record carries on: the first run's evaluations stay in evaluations.npz.
+    np.testing.assert_array_equal(np.load(run / "evaluations.npz")["timesteps"], [256, 512, 768, 1024])
     assert yaml.safe_load((run / "config.yml").read_text())["total_timesteps"] == 1024
     with pytest.raises(ConfigError, match="resume"):
         train("ppo", ENV, resume=tmp_path / "nothing-here", progress=False)
