@@ -5,7 +5,9 @@ first, then the id's overrides, then the caller's). Each run writes
 ``<out>/<algo>/<env>_<n>/``: ``model.zip`` (final) with ``vecnormalize_final.pkl``,
 ``best_model.zip`` with ``vecnormalize.pkl`` (saved together at each new best, when
 observations are normalized), ``evaluations.npz``, ``config.yml`` (the merged
-hyperparameters) and ``args.yml``. The evaluation episodes during training start
+hyperparameters) and ``args.yml``. ``obs_frame: heading`` in the hyperparameters
+wraps every env in :class:`skygrip_env.HeadingFrame` (the saved policy applies the
+same transform when evaluate.py loads it). The evaluation episodes during training start
 from seed ``seed + 10_000``, below the report seeds (100,000 up).
 """
 
@@ -20,7 +22,7 @@ import gymnasium as gym
 import yaml
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_env import ConfigError
+from skygrip_env import ConfigError, HeadingFrame, check_obs_frame
 
 __all__ = ["ALGOS", "HYPERPARAMS", "EVAL_SEED_OFFSET", "REPORT_SEEDS", "load_hyperparams", "next_run_dir",
            "build_model", "algo_class", "parse_policy_kwargs", "train"]
@@ -29,7 +31,8 @@ ALGOS = ("ppo", "sac", "td3", "tqc")  # tqc: sb3-contrib
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "hyperparams"  # the repository's hyperparams/
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
 REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
-_RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq")
+_RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
+             "obs_frame")
 
 
 def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> dict[str, Any]:
@@ -164,14 +167,16 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if her and (algo == "ppo" or env_kwargs.get("obs_mode") != "goal"):
         raise ConfigError("--her needs --algo sac|td3|tqc and --env-kwargs obs_mode=goal")
 
+    obs_frame = check_obs_frame(str(params.get("obs_frame", "world")))
+    wrapper = {"wrapper_class": HeadingFrame} if obs_frame == "heading" else {}
     n_envs = int(params.get("n_envs", 1))
     vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
         if n_envs > 1 else {}
     gym.make(env_id, **env_kwargs).close()  # bad kwargs fail here, in one line, not inside a worker
     # "skygrip_env:" makes each subprocess import skygrip_env (which registers the ids) before gym.make.
     env = make_vec_env(f"skygrip_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
-                       **vec_kwargs)  # checks env_kwargs
-    eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs)
+                       **vec_kwargs, **wrapper)  # checks env_kwargs
+    eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs, **wrapper)
     if resume is None:
         run = next_run_dir(Path(out), algo, env_id)
         (run / "config.yml").write_text(yaml.safe_dump(params))

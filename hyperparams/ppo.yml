@@ -20,7 +20,11 @@ SkyGrip-Hover-v0:
   # only for reaching the 5 cm ball once (the default ends the episode when the hold completes).
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
-  total_timesteps: 1000000
+  total_timesteps: 1500000
+  # Flowers face every direction: in the heading frame (skygrip_env.HeadingFrame) the same
+  # manoeuvre reads the same whatever the heading. World-frame observations: 52% at 1M steps.
+  obs_frame: heading
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
   total_timesteps: 3000000
+  obs_frame: heading

@@ -36,6 +36,13 @@ from skygrip_env.errors import (
     check_int,
     check_range,
 )
+from skygrip_env.frames import (
+    OBS_FRAMES,
+    HeadingFrame,
+    check_obs_frame,
+    heading_frame_obs,
+    to_heading_frame,
+)
 from skygrip_env.geometry import (
     facing_yaw,
     pollination_point,
@@ -80,6 +87,8 @@ __all__ = [
     "robot_spec", "scene",
     # observation layout
     "ACTION_DIM", "StateLayout", "state_layout",
+    # heading-frame observations (a wrapper for learned policies)
+    "OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame",
     # geometry
     "quat_to_mat", "yaw_of_quat", "yaw_quat", "facing_yaw", "standoff_uav_pos", "pollination_point",
     # ground truth and scene control (tools and tests; agents see observations only)
