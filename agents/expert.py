@@ -28,7 +28,7 @@ import dataclasses
 import numpy as np
 
 from skygrip_agents.arm import ArmController
-from skygrip_agents.fsm import MissionFSM
+from skygrip_agents.fsm import MissionFSM, Mode
 from skygrip_agents.guidance import Guidance, Target
 from skygrip_agents.mppi import MPPI
 from skygrip_agents.observer import DisturbanceObserver
@@ -150,8 +150,10 @@ class ExpertAgent:
         arm_q, ee = state[layout.arm_q], state[layout.ee_pos]
         x = np.concatenate([p, v, quat, w])  # MPPI's model state (quad_model's order)
         self._mppi.external_force = self._observer.update(x)
+        self._guidance.observe_disturbance(self._mppi.external_force)
         self._target = self._observe_target(obs, state)
         mode = self._fsm.step(self._guidance.fsm_inputs(self._t, self._target, p, v, ee))
+        self._set_barrier(mode, p, arm_q)
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
         ref_pos, ref_vel = self._guidance.reference(mode, p, goal_pos)
         if self._steps % self.settings.solve_every == 0:
@@ -166,6 +168,30 @@ class ExpertAgent:
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
     # ------------------------------------------------------------------ parts
+    def _set_barrier(self, mode, p: np.ndarray, arm_q: np.ndarray) -> None:
+        """MPPI learns the end-effector's place (the arm's pose now) and the flower's plane.
+
+        The barriers keep the end-effector plate and the body off that plane, with
+        weights that grow with the disturbance estimate (``barrier_wind``): only with a
+        real flower (not Hover's free-space point), outside SEARCH, and while the UAV is
+        in front of the flower (behind it the plane means nothing).
+        """
+        tip = spec.rot_x(float(arm_q[0] + arm_q[1]))  # the plate's axes in the body frame
+        axes = np.stack((tip[:, 1] * spec.PLATE_HALF_SIZE[1], tip[:, 2] * spec.PLATE_HALF_SIZE[2]))
+        self._mppi.set_end_effector(spec.arm_forward_kinematics(arm_q), axes)
+        target = self._target
+        if target is None or self.settings.free_space_target or mode == Mode.SEARCH:
+            self._mppi.clear_barrier()
+            return
+        face = target.position - self.settings.standoff * target.normal  # the flower's surface
+        if float(np.dot(p - face, target.normal)) <= 0.0:
+            self._mppi.clear_barrier()
+            return
+        calm, strong = self.settings.barrier_wind
+        wind = self._guidance.wind_level
+        scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)
+        self._mppi.set_barrier(target.normal, face, scale)
+
     def _state_of(self, obs) -> np.ndarray:
         if isinstance(obs, dict):
             key = "observation" if "observation" in obs else "state"

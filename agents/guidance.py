@@ -27,8 +27,14 @@ import numpy as np
 from skygrip_agents.fsm import FSMInputs, Mode
 from skygrip_agents.settings import ExpertSettings
 from skygrip_env import facing_yaw, standoff_uav_pos, yaw_of_quat
+from skygrip_env import robot_spec as spec
 
 __all__ = ["Guidance", "Standoff", "Target"]
+
+_ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the body (< 0), arm straight
+# Per step: the wind level rises within a few steps of a gust and decays over ~2 s, so the
+# wind-dependent safety comes on at once and does not flicker between gusts.
+_WIND_ATTACK, _WIND_DECAY = 0.3, 0.01
 
 
 @dataclass
@@ -81,9 +87,27 @@ class Guidance:
         self.reset()
 
     def reset(self) -> None:
-        """Start a new episode: no scan heading, the reference restarts at the UAV."""
+        """Start a new episode: no scan heading, the reference restarts at the UAV, no wind seen."""
         self._search_yaw: float | None = None  # rad, the scan's heading in SEARCH
         self._ref: np.ndarray | None = None  # m, world
+        self._wind = 0.0  # N, low-passed magnitude of the disturbance estimate
+
+    def observe_disturbance(self, force: np.ndarray) -> None:
+        """Take in the disturbance observer's estimate (N, world) for the wind-dependent standoff."""
+        magnitude = float(np.linalg.norm(force))
+        gain = _WIND_ATTACK if magnitude > self._wind else _WIND_DECAY
+        self._wind += gain * (magnitude - self._wind)
+
+    @property
+    def wind_level(self) -> float:
+        """Magnitude of the disturbance estimate, N: fast to rise, slow to decay."""
+        return self._wind
+
+    @property
+    def hold_offset(self) -> float:
+        """How far out along the normal (m) ALIGN and HOLD aim: ``hold_backoff`` plus the wind's share."""
+        s = self.settings
+        return min(s.hold_backoff + s.gust_backoff * self._wind, max(s.max_backoff, s.hold_backoff))
 
     # ------------------------------------------------------------------ FSM inputs
     def fsm_inputs(self, t: float, target: Target | None, p: np.ndarray, v: np.ndarray,
@@ -123,8 +147,9 @@ class Guidance:
 
         SEARCH (or no target): turn on the spot at ``search_yaw_rate`` at
         ``search_altitude``. APPROACH: the pre-standoff point (the standoff once
-        the UAV is in front of the flower and near it). RECOVER: ``recover_backoff``
-        out along the normal. ALIGN, HOLD, DONE: the standoff (``hold_backoff`` out).
+        the UAV is in front of the flower and near it). RECOVER: ``recover_climb`` up
+        until the end-effector is above the target, then also ``recover_backoff`` out
+        along the normal. ALIGN, HOLD, DONE: the standoff (:attr:`hold_offset` out).
         """
         s = self.settings
         if target is None or mode == Mode.SEARCH:
@@ -142,8 +167,13 @@ class Guidance:
                 goal = p_des
         elif mode == Mode.RECOVER:
             goal = standoff.out(s.recover_backoff)
+            if s.recover_climb > 0.0:
+                # Up first (no pitch), out once the end-effector (the body's height minus the
+                # arm's hang) is half the climb above the target.
+                above = p[2] + _ARM_HANG - target.position[2] > 0.5 * s.recover_climb
+                goal = (goal if above else p_des) + np.array([0.0, 0.0, s.recover_climb])
         else:  # ALIGN, HOLD, DONE
-            goal = standoff.out(s.hold_backoff)
+            goal = standoff.out(self.hold_offset)
         return goal, standoff.yaw
 
     # ------------------------------------------------------------------ reference

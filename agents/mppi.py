@@ -21,6 +21,7 @@ controls it returned, assuming each one is applied for one ``timestep``.
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,6 +49,10 @@ class MPPICost:
     ``body_rate |omega|^2``, ``thrust (u0 - u0_hover)^2``, ``rate_command
     |u[1:4]|^2``, ``smoothness |u_t - u_{t-1}|^2``. Terminal:
     ``terminal_position |p_H - p_g|^2 + terminal_velocity |v_H - v_g|^2``.
+    Barriers (while :meth:`MPPI.set_barrier` gave a plane): ``ee_barrier
+    max(0, ee_margin - d_ee)^2 + body_barrier max(0, body_margin - d_body)^2``
+    with ``d`` the distance in front of the flower's plane (see
+    :mod:`skygrip_agents.mppi_kernels`).
     """
 
     position: float = 50.0
@@ -60,6 +65,16 @@ class MPPICost:
     smoothness: float = 1.0
     terminal_position: float = 400.0
     terminal_velocity: float = 20.0
+    # Clearance barriers w max(0, margin - d)^2 (1/m^2, m) on the end-effector's and the
+    # body's distance d to a flower's plane, active while MPPI.set_barrier() gave one.
+    ee_barrier: float = 1e5
+    ee_margin: float = 0.025
+    body_barrier: float = 1e5
+    body_margin: float = 0.10
+    # Approach barrier w max(0, -n.v - rate (d_ee - ee_margin))^2 (s^2/m^2, 1/s): the body
+    # closes in on the plane no faster than rate x the end-effector's clearance.
+    approach_barrier: float = 300.0
+    approach_rate: float = 3.0
 
     def __post_init__(self) -> None:
         with errors_as(MPPIConfigError):
@@ -74,6 +89,9 @@ class MPPICost:
         w[kern.W_CTRL_RATE], w[kern.W_SMOOTH] = self.rate_command, self.smoothness
         w[kern.W_TERM_POS], w[kern.W_TERM_VEL] = self.terminal_position, self.terminal_velocity
         w[kern.W_HOVER_ACTION] = HOVER_ACTION
+        w[kern.W_EE_BARRIER], w[kern.W_EE_MARGIN] = self.ee_barrier, self.ee_margin
+        w[kern.W_BODY_BARRIER], w[kern.W_BODY_MARGIN] = self.body_barrier, self.body_margin
+        w[kern.W_APPROACH_BARRIER], w[kern.W_APPROACH_RATE] = self.approach_barrier, self.approach_rate
         return w
 
 
@@ -190,6 +208,44 @@ class MPPI:
     def external_force(self, value: np.ndarray) -> None:
         self._params[kern.P_FORCE : kern.P_FORCE + 3] = value
 
+    # --- end-effector and clearance barrier ----------------------------------
+    def set_end_effector(self, offset: np.ndarray, plate_axes: np.ndarray | None = None) -> None:
+        """Where the end-effector is on the vehicle, for the EE barrier.
+
+        ``offset`` (3,), m, body frame: the plate's front-face centre relative to the
+        body (the arm's current pose); ``plate_axes`` (2, 3), m, body frame: the face's
+        half-extent vectors (None: a point).
+        """
+        offset = np.asarray(offset, dtype=float)
+        axes = np.zeros((2, 3)) if plate_axes is None else np.asarray(plate_axes, dtype=float)
+        if offset.shape != (3,) or axes.shape != (2, 3) or not (np.all(np.isfinite(offset))
+                                                                 and np.all(np.isfinite(axes))):
+            raise ValueError(f"set_end_effector: offset {offset!r} must be 3 and plate_axes (2, 3) "
+                             "finite numbers")
+        self._goal[kern.G_EE:kern.G_EE + 3] = offset
+        self._goal[kern.G_PLATE_Y:kern.G_PLATE_Y + 3] = axes[0]
+        self._goal[kern.G_PLATE_Z:kern.G_PLATE_Z + 3] = axes[1]
+
+    def set_barrier(self, normal: np.ndarray, point: np.ndarray, scale: float = 1.0) -> None:
+        """Keep the end-effector and the body clear of the plane through ``point`` (m, world)
+        facing ``normal`` (world); the weights and margins are ``settings.cost``'s, times
+        ``scale`` (>= 0) for the weights."""
+        if not scale >= 0.0 or not math.isfinite(scale):
+            raise ValueError(f"set_barrier: scale={scale!r} must be a finite number >= 0")
+        self._goal[kern.G_BARRIER_SCALE] = scale
+        normal = np.asarray(normal, dtype=float)
+        norm = float(np.linalg.norm(normal))
+        if not norm > 1e-9 or not np.all(np.isfinite(normal)) or not np.all(np.isfinite(point)):
+            raise ValueError(f"set_barrier: normal={normal!r} must be a finite non-zero vector and "
+                             f"point={point!r} finite")
+        normal = normal / norm
+        self._goal[kern.G_NORMAL:kern.G_NORMAL + 3] = normal
+        self._goal[kern.G_PLANE] = float(normal @ np.asarray(point, dtype=float))
+
+    def clear_barrier(self) -> None:
+        """No plane to keep clear of (the barrier terms are zero)."""
+        self._goal[kern.G_NORMAL:kern.G_PLANE + 1] = 0.0
+
     # --- state ----------------------------------------------------------------
     @property
     def plan(self) -> np.ndarray:
@@ -233,7 +289,7 @@ class MPPI:
         return self._controls.copy()
 
     def reset(self, seed: int | None = None) -> None:
-        """Forget the plan, the thrust estimate and the gain; reseed if ``seed`` is given."""
+        """Forget the plan, the thrust estimate, the gain and the barrier plane; reseed if ``seed`` is given."""
         self._rng = np.random.default_rng(self.settings.seed if seed is None else seed)
         self._nominal = np.tile(self._hover, (self.settings.horizon, 1))
         self._u_prev = self._hover.copy()
@@ -241,6 +297,7 @@ class MPPI:
         self._fresh = True
         self._plan_index = -1  # plan row applied at the last call, -1 = no plan yet
         self._gain = None
+        self.clear_barrier()
 
     def warmup(self) -> None:
         """Compile (or load from numba's cache) every kernel on a tiny problem."""

@@ -22,9 +22,23 @@ Cost of one rollout (``x_t`` after step ``t - 1``, goal ``p_g, v_g, psi_g``)::
     S = sum_{t=1..H} l(x_t, u_{t-1}, u_{t-2}) + w_tp |p_H - p_g|^2 + w_tv |v_H - v_g|^2
     l = w_p |p - p_g|^2 + w_v |v - v_g|^2 + w_tilt (1 - R_zz) + w_yaw (1 - h . h_g)
         + w_r |omega|^2 + w_T (u0 - u0_hover)^2 + w_c |u[1:4]|^2 + w_s |u - u_prev|^2
+        + w_be max(0, m_e - d_e)^2 + w_bb max(0, m_b - d_b)^2        (clearance barriers)
+        + w_ba max(0, -n . v - g (d_e - m_e))^2                       (approach barrier)
 
 where ``1 - R_zz = 2 (qx^2 + qy^2)`` and ``h`` is the horizontal part of body x
-in the world (``h_g = [cos psi_g, sin psi_g]``).
+in the world (``h_g = [cos psi_g, sin psi_g]``). The barriers keep a flower's
+plane at a distance: ``d_e = n . (p + R(q) r_e) - c - |n . R(q) a_y| - |n . R(q) a_z|``
+for the end-effector plate (front-face centre ``r_e`` and half-extents ``a_y``,
+``a_z`` in the body frame, the arm's pose at the solve: the nearest corner of
+the plate's face) and ``d_b = n . p - c`` for the body, with the plane
+``n . x = c`` of the flower's face (goal entries ``G_NORMAL``, ``G_PLANE``,
+``G_EE``, ``G_PLATE_Y``, ``G_PLATE_Z``); ``n = 0`` turns them off and ``G_BARRIER_SCALE``
+multiplies all three barrier terms. The EE barrier sees
+the attitude: pitching to brake swings the arm hanging below the body toward
+the flower, which a position cost on the body alone does not. The approach barrier
+(a control-barrier-function condition) lets the body close in on the plane no faster
+than ``g`` times the end-effector's clearance beyond its margin, so the plan brakes
+early and gently instead of with a late pitch-up that would swing the tip in.
 
 Exploration noise comes from a counter-based generator (splitmix64 of the
 sample / step index keyed per solve) mapped through a 4096-level inverse normal
@@ -54,9 +68,13 @@ PARAMS_SIZE = 17
 # Index of each entry of the cost ``weights`` array (see skygrip_agents.mppi.MPPICost).
 W_POS, W_VEL, W_TILT, W_YAW, W_RATE, W_THRUST, W_CTRL_RATE, W_SMOOTH = range(8)
 W_TERM_POS, W_TERM_VEL, W_HOVER_ACTION = 8, 9, 10
-WEIGHTS_SIZE = 11
-# ``goal`` array: [p_g (3), v_g (3), cos psi_g, sin psi_g].
-GOAL_SIZE = 8
+W_EE_BARRIER, W_EE_MARGIN, W_BODY_BARRIER, W_BODY_MARGIN = 11, 12, 13, 14
+W_APPROACH_BARRIER, W_APPROACH_RATE = 15, 16
+WEIGHTS_SIZE = 17
+# ``goal`` array: [p_g (3), v_g (3), cos psi_g, sin psi_g, n (3), c, r_e (3), a_y (3), a_z (3),
+# barrier scale].
+G_NORMAL, G_PLANE, G_EE, G_PLATE_Y, G_PLATE_Z, G_BARRIER_SCALE = 8, 11, 12, 15, 18, 21
+GOAL_SIZE = 22
 
 
 def _normal_table(bits: int) -> np.ndarray:
@@ -217,12 +235,63 @@ def _stage_cost(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, goal, wts):
         + wts[W_TILT] * 2.0 * (qx * qx + qy * qy)
         + wts[W_YAW] * (1.0 - hx * goal[6] - hy * goal[7])
         + wts[W_RATE] * (wx * wx + wy * wy + wz * wz)
+        + _barrier_cost(px, py, pz, vx, vy, vz, qw, qx, qy, qz, goal, wts)
     )
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _rotate(qw, qx, qy, qz, goal, i):
+    """R(q) r for the body-frame vector r = goal[i:i + 3]."""
+    rx, ry, rz = goal[i], goal[i + 1], goal[i + 2]
+    # R r = r + 2 w (q x r) + 2 q x (q x r), q = (qx, qy, qz)
+    cx, cy, cz = qy * rz - qz * ry, qz * rx - qx * rz, qx * ry - qy * rx
+    return (rx + 2.0 * (qw * cx + qy * cz - qz * cy),
+            ry + 2.0 * (qw * cy + qz * cx - qx * cz),
+            rz + 2.0 * (qw * cz + qx * cy - qy * cx))
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _normal_part(qw, qx, qy, qz, goal, i):
+    """n . R(q) r for the body-frame vector r = goal[i:i + 3] (n = goal[G_NORMAL:])."""
+    wx, wy, wz = _rotate(qw, qx, qy, qz, goal, i)
+    return goal[G_NORMAL] * wx + goal[G_NORMAL + 1] * wy + goal[G_NORMAL + 2] * wz
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _plate_reach(qw, qx, qy, qz, goal):
+    """How far the plate's nearest corner is in front of the body along n: n . R (r_e) - corners."""
+    return (_normal_part(qw, qx, qy, qz, goal, G_EE)
+            - abs(_normal_part(qw, qx, qy, qz, goal, G_PLATE_Y))
+            - abs(_normal_part(qw, qx, qy, qz, goal, G_PLATE_Z)))
+
+
+@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+def _barrier_cost(px, py, pz, vx, vy, vz, qw, qx, qy, qz, goal, wts):
+    """The clearance barriers of the end-effector and the body (0 while clear or off)."""
+    nx, ny, nz = goal[G_NORMAL], goal[G_NORMAL + 1], goal[G_NORMAL + 2]
+    body = nx * px + ny * py + nz * pz - goal[G_PLANE]
+    cost = 0.0
+    gap = wts[W_BODY_MARGIN] - body
+    if gap > 0.0 and (nx != 0.0 or ny != 0.0 or nz != 0.0):
+        cost += wts[W_BODY_BARRIER] * gap * gap
+    if nx != 0.0 or ny != 0.0 or nz != 0.0:
+        clear = body + _plate_reach(qw, qx, qy, qz, goal) - wts[W_EE_MARGIN]  # < 0: inside the margin
+        if clear < 0.0:
+            cost += wts[W_EE_BARRIER] * clear * clear
+        # Approach barrier: the body may close in on the plane no faster than rate * clearance.
+        excess = -(nx * vx + ny * vy + nz * vz) - wts[W_APPROACH_RATE] * clear
+        if excess > 0.0:
+            cost += wts[W_APPROACH_BARRIER] * excess * excess
+    return goal[G_BARRIER_SCALE] * cost
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
 def _stage_cost_grad(x, goal, wts, terminal, out):
-    """Gradient of the state part of ``l`` (or of the terminal cost) at ``x`` (14,)."""
+    """Gradient of the state part of ``l`` (or of the terminal cost) at ``x`` (14,).
+
+    The barriers enter through the position only (the EE barrier's dependence on
+    the attitude is left out of the Feedback-MPPI gain).
+    """
     wp, wv = (wts[W_TERM_POS], wts[W_TERM_VEL]) if terminal else (wts[W_POS], wts[W_VEL])
     for i in range(3):
         out[i] = 2.0 * wp * (x[i] - goal[i])
@@ -232,6 +301,21 @@ def _stage_cost_grad(x, goal, wts, terminal, out):
     if terminal:
         out[6] = out[7] = out[8] = out[9] = 0.0
         return
+    nx, ny, nz = goal[G_NORMAL], goal[G_NORMAL + 1], goal[G_NORMAL + 2]
+    if nx != 0.0 or ny != 0.0 or nz != 0.0:
+        body = nx * x[0] + ny * x[1] + nz * x[2] - goal[G_PLANE]
+        reach = _plate_reach(x[6], x[7], x[8], x[9], goal)
+        pull = 0.0  # d(barriers)/d(distance to the plane), <= 0
+        gap = wts[W_BODY_MARGIN] - body
+        if gap > 0.0:
+            pull -= 2.0 * wts[W_BODY_BARRIER] * gap
+        gap = wts[W_EE_MARGIN] - (body + reach)
+        if gap > 0.0:
+            pull -= 2.0 * wts[W_EE_BARRIER] * gap
+        pull *= goal[G_BARRIER_SCALE]
+        out[0] += pull * nx
+        out[1] += pull * ny
+        out[2] += pull * nz
     qw, qx, qy, qz = x[6], x[7], x[8], x[9]
     c, s = goal[6], goal[7]
     wt, wy = wts[W_TILT], wts[W_YAW]
@@ -267,12 +351,18 @@ def _params_tuple(prm):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _weights_tuple(w):
-    return (w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10])
+    return (
+        w[0], w[1], w[2], w[3], w[4], w[5], w[6], w[7], w[8], w[9], w[10], w[11], w[12], w[13], w[14],
+        w[15], w[16],
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _goal_tuple(g):
-    return (g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7])
+    return (
+        g[0], g[1], g[2], g[3], g[4], g[5], g[6], g[7], g[8], g[9], g[10], g[11], g[12], g[13], g[14],
+        g[15], g[16], g[17], g[18], g[19], g[20], g[21],
+    )  # fmt: skip
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")

@@ -36,9 +36,11 @@ __all__ = ["TASK_PRESETS", "ExpertSettings", "preset_for_env", "settings_for_env
 class ExpertSettings:
     """Settings of :class:`~skygrip_agents.ExpertAgent` (SI units, world frame)."""
 
+    # MPPICost's clearance barriers act once the expert gives MPPI the flower's plane.
     mppi: MPPISettings = field(default_factory=MPPISettings)
     # ALIGN starts at the pre-standoff point, approach_offset (+ arm) away from the target.
-    fsm: FSMConfig = field(default_factory=lambda: FSMConfig(align_recover_tol=0.6))
+    # RECOVER at 2 cm of end-effector clearance: the plate's edges reach ~0.5 cm further.
+    fsm: FSMConfig = field(default_factory=lambda: FSMConfig(align_recover_tol=0.6, min_ee_clearance=0.02))
     free_space_target: bool = False  # Hover: no flower behind the target, no clearance checks
     # (position (m), unit normal) of a target known in advance (Hover's), used when the
     # observation holds none (obs_mode="rgbd"); None: perceive it.
@@ -58,9 +60,22 @@ class ExpertSettings:
     # +-29 deg vertical view covers the farm's flower heights (0.9-1.7 m) from 1 m away.
     search_altitude: float = 1.55  # m, UAV height while searching
     recover_backoff: float = 0.4  # m along the normal
+    # RECOVER climbs this far first and backs off only once the end-effector is above the
+    # flower: climbing needs no pitch, and pitching nose-up to back off swings the arm's
+    # tip (0.29 m below the body) toward the flower. 0: straight out.
+    recover_climb: float = 0.25  # m
     # Holds this far out along the normal from the target: gusts push the UAV (and the
     # end-effector, which the arm cannot move along body x) toward the flower.
     hold_backoff: float = 0.0  # m
+    # N: MPPI's clearance barriers (MPPICost ee/body/approach_barrier) fade in between these
+    # low-passed disturbance magnitudes: off in calm air (a one-sided cost biases the plan
+    # away from the flower, ~1 cm of precision), full in wind. (0, 0): always full.
+    barrier_wind: tuple[float, float] = (0.35, 0.7)
+    # ... and further out in wind: gust_backoff (m per N of the disturbance estimate's
+    # magnitude, Guidance.wind_level) more, up to max_backoff in all. 0: off (0.02 did not
+    # lower the contacts in wind on development seeds; the barriers do).
+    gust_backoff: float = 0.0  # m/N
+    max_backoff: float = 0.04  # m
     # Detector for obs_mode="rgbd" (a key of perception.DETECTOR_KINDS). Checked in every
     # obs mode, so a typo fails at once rather than on the first camera run.
     perception: str = "classical"
@@ -83,7 +98,14 @@ class ExpertSettings:
         check_range("search_yaw_rate", self.search_yaw_rate, 0.0, 2.0)
         check_range("search_altitude", self.search_altitude, 0.3, 2.8)
         check_range("recover_backoff", self.recover_backoff, 0.0, 2.0)
+        check_range("recover_climb", self.recover_climb, 0.0, 1.0)
         check_range("hold_backoff", self.hold_backoff, 0.0, 0.04)
+        if len(self.barrier_wind) != 2:
+            raise ConfigError(f"barrier_wind={self.barrier_wind!r} must be (calm N, strong N)")
+        check_range("barrier_wind[0]", self.barrier_wind[0], 0.0, 20.0)
+        check_range("barrier_wind[1]", self.barrier_wind[1], self.barrier_wind[0], 20.0)
+        check_range("gust_backoff", self.gust_backoff, 0.0, 1.0)
+        check_range("max_backoff", self.max_backoff, 0.0, 0.04)
         check_choice("perception", self.perception, DETECTOR_KINDS)
 
 

@@ -1,0 +1,119 @@
+"""The expert's flower safety: MPPI's clearance barriers, RECOVER's climb, the wind level, and the
+expert in strong gusts with and without them."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+from skygrip_agents import ExpertAgent
+from skygrip_agents.fsm import FSMConfig, Mode
+from skygrip_agents.guidance import Guidance, Target
+from skygrip_agents.mppi import MPPI, MPPICost, MPPISettings
+from skygrip_agents.quad_model import QuadModel
+from skygrip_agents.settings import ExpertSettings, settings_for_env
+from skygrip_env import quat_to_mat
+from skygrip_env import robot_spec as spec
+
+EE = spec.arm_forward_kinematics(np.zeros(2))  # body frame, arm straight
+PLATE = np.array([[0.0, spec.PLATE_HALF_SIZE[1], 0.0], [0.0, 0.0, spec.PLATE_HALF_SIZE[2]]])
+FACE_X = 1.0  # a flower face at x = 1 m facing -x; the vehicle looks along +x
+
+
+def _fly_at_flower(cost: MPPICost, steps: int = 100, barrier: bool = True, scale: float = 1.0):
+    """Closed loop on MPPI's own model, goal 10 cm past the standoff: the EE would end inside the flower.
+
+    Returns the smallest plate clearance (m) to the face over the run.
+    """
+    mppi = MPPI(MPPISettings(num_samples=256, horizon=25, cost=cost, seed=3))
+    model = QuadModel(0.02)
+    x = model.hover_state((FACE_X - 0.30 - EE[0], 0.0, 1.5))
+    standoff_x = FACE_X - 0.04 - EE[0]  # body x that puts the EE 4 cm off the face
+    goal = np.array([standoff_x + 0.10, 0.0, 1.5])
+    mppi.set_end_effector(EE, PLATE)
+    if barrier:
+        mppi.set_barrier(np.array([-1.0, 0.0, 0.0]), np.array([FACE_X, 0.0, 1.5]), scale)
+    closest = np.inf
+    for _ in range(steps):
+        u = mppi.command(x, goal, 0.0)
+        x = model.step(x, u)
+        ee_x = (x[:3] + quat_to_mat(x[6:10]) @ EE)[0]
+        closest = min(closest, FACE_X - ee_x)
+    return closest
+
+
+def test_ee_barrier_keeps_the_plate_off_the_flower_that_the_goal_is_behind():
+    on = _fly_at_flower(MPPICost())
+    off = _fly_at_flower(MPPICost(), barrier=False)
+    assert off < 0.0  # without the barrier MPPI flies the plate through the face
+    assert on > 0.01  # with it the plate stays more than 1 cm off
+    # Scale 0 is no barrier at all.
+    assert _fly_at_flower(MPPICost(), barrier=True, scale=0.0) == pytest.approx(off)
+
+
+def test_barrier_inputs_are_checked():
+    mppi = MPPI(MPPISettings(num_samples=16, horizon=4))
+    with pytest.raises(ValueError, match="normal"):
+        mppi.set_barrier(np.zeros(3), np.zeros(3))
+    with pytest.raises(ValueError, match="scale"):
+        mppi.set_barrier(np.array([1.0, 0.0, 0.0]), np.zeros(3), scale=-1.0)
+    with pytest.raises(ValueError, match="offset"):
+        mppi.set_end_effector(np.array([0.1, np.nan, 0.0]))
+    with pytest.raises(ValueError, match="cost.approach_barrier"):
+        MPPICost(approach_barrier=-1.0)
+
+
+def test_recover_climbs_before_it_backs_off():
+    s = ExpertSettings(recover_climb=0.25)
+    g = Guidance(s, 0.02)
+    target = Target(np.array([1.0, 0.0, 1.2]), np.array([-1.0, 0.0, 0.0]))
+    quat = np.array([1.0, 0.0, 0.0, 0.0])
+    standoff = np.array(1.0 - EE[0], dtype=float)
+    low = np.array([standoff, 0.0, 1.2 - EE[2]])  # at the standoff, EE level with the target
+    goal, _ = g.goal(Mode.RECOVER, target, low, quat)
+    np.testing.assert_allclose(goal[:2], [standoff, 0.0], atol=1e-9)  # straight up, not out yet
+    assert goal[2] == pytest.approx(low[2] + 0.25)
+    high = low + np.array([0.0, 0.0, 0.2])  # the EE now 20 cm above the target
+    goal, _ = g.goal(Mode.RECOVER, target, high, quat)
+    assert goal[0] == pytest.approx(standoff - s.recover_backoff)  # out along the normal, and up
+    assert goal[2] == pytest.approx(low[2] + 0.25)
+
+
+def test_wind_level_rises_fast_and_decays_slowly():
+    g = Guidance(ExpertSettings(), 0.02)
+    for _ in range(10):
+        g.observe_disturbance(np.array([1.0, 0.0, 0.0]))
+    assert g.wind_level > 0.95  # 10 steps (0.2 s) of a 1 N push
+    for _ in range(10):
+        g.observe_disturbance(np.zeros(3))
+    assert g.wind_level > 0.85  # 0.2 s of calm barely lowers it
+    g.reset()
+    assert g.wind_level == 0.0
+
+
+def _contacts(settings: ExpertSettings, seeds) -> int:
+    env = gym.make("SkyGrip-Align-v0", wind_speed=2.0, gust_std=1.5)
+    u = env.unwrapped
+    agent = ExpertAgent(settings, "state", "rates", u.control_dt)
+    touched = 0
+    for seed in seeds:
+        obs, _ = env.reset(seed=seed)
+        agent.reset(seed)
+        while True:
+            obs, _, term, trunc, info = env.step(agent.act(obs))
+            if term or trunc:
+                break
+        touched += info["termination_reason"] == "flower_contact"
+    env.close()
+    return touched
+
+
+def test_barriers_and_climb_stop_the_contacts_of_strong_gusts():
+    # Development seeds (not report seeds) on which the expert without its safety touched 6 of 10.
+    seeds = [3000, 3001, 3002, 3003, 3004, 3010, 3011, 3012, 3013, 3014]
+    unsafe = settings_for_env(
+        "SkyGrip-Align-v0", recover_climb=0.0, fsm=FSMConfig(align_recover_tol=0.6),
+        mppi=MPPISettings(cost=MPPICost(ee_barrier=0.0, body_barrier=0.0, approach_barrier=0.0)))
+    assert _contacts(unsafe, seeds) >= 4
+    assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
