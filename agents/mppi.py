@@ -289,7 +289,7 @@ class MPPI:
         return self._controls.copy()
 
     def reset(self, seed: int | None = None) -> None:
-        """Forget the plan, the thrust estimate, the gain and the barrier plane; reseed if ``seed`` is given."""
+        """Forget the plan, the thrust estimate, the gain and the barrier; reseed if ``seed`` is given."""
         self._rng = np.random.default_rng(self.settings.seed if seed is None else seed)
         self._nominal = np.tile(self._hover, (self.settings.horizon, 1))
         self._u_prev = self._hover.copy()
