@@ -187,6 +187,7 @@ OURS = (
     ("ours", "default: AR(1) rho=0.7 table noise, f64, du cost", {}),
     ("ours+feedback", "default + Feedback-MPPI gain", {"feedback": True}),
     ("ours white", "white table noise (rho=0), f64, du cost", {"noise_correlation": 0.0}),
+    ("ours+barrier", "default + the expert's clearance barriers, a flower plane 0.3 m ahead", {}),
 )
 THEIRS = (
     ("torch f32", "white randn, f32, NO du cost, +pert cost", {"dtype": torch.float32}),
@@ -200,6 +201,7 @@ THEIRS = (
 # (numerator, denominator): solve-time ratios reported as "speed-ups".
 PAIRS = (
     ("default vs default", "torch f32", "ours"),
+    ("cost of the clearance barriers", "ours+barrier", "ours"),
     ("like for like (white noise, f64, equal costs)", "torch f64 +du -pert", "ours white"),
 )
 
@@ -280,6 +282,10 @@ def speed(settings: MPPISettings, solves: int, warmup: int) -> dict:
         t0 = time.perf_counter()
         mppi = MPPI(MPPISettings(**{**settings.__dict__, **overrides}))
         construct[name] = time.perf_counter() - t0
+        if name == "ours+barrier":  # as the expert sets them near a flower (barrier weights in full)
+            plate = np.array([[0.0, spec.PLATE_HALF_SIZE[1], 0.0], [0.0, 0.0, spec.PLATE_HALF_SIZE[2]]])
+            mppi.set_end_effector(spec.arm_forward_kinematics(np.zeros(2)), plate)
+            mppi.set_barrier(np.array([-1.0, 0.0, 0.0]), goal + np.array([0.3, 0.0, 0.0]))
         fns[name], differs[name] = (lambda m=mppi: m.command(x, goal)), what
     for name, what, options in THEIRS:
         t0 = time.perf_counter()

@@ -20,9 +20,10 @@ SkyGrip-Hover-v0:
   # only for reaching the 5 cm ball once (the default ends the episode when the hold completes).
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
-  total_timesteps: 1500000
+  total_timesteps: 400000
   # Flowers face every direction: in the heading frame (skygrip_env.HeadingFrame) the same
-  # manoeuvre reads the same whatever the heading. World-frame observations: 52% at 1M steps.
+  # manoeuvre reads the same whatever the heading. World-frame observations: 52% at 1M steps;
+  # heading frame: training evaluations at 100% from 260k steps (1.5M-step run, seed 0).
   obs_frame: heading
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
