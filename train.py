@@ -1,8 +1,13 @@
-"""Train stable-baselines3 baselines on the SkyGrip envs.
+"""Train stable-baselines3 baselines and imitation policies on the SkyGrip envs.
 
     python train.py --algo ppo|sac|td3|tqc --env SkyGrip-Align-v0 [--timesteps N] [--seed 0] [--n-envs 8]
         [--env-kwargs obs_mode=goal] [--her] [--hyperparams hyperparams/ppo.yml] [--out runs]
         [--resume runs/ppo/SkyGrip-Align-v0_1] [--no-progress]
+    python train.py --algo bc --env SkyGrip-Align-v0 --dataset skygrip/align/expert-v0 [--epochs 60]
+    python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40]
+
+``bc`` and ``dagger`` (plain torch, state observations, :mod:`skygrip_agents.imitation`)
+write ``runs/<algo>/<env>_<n>/policy.pt``, scored with ``--agent torch:PATH/policy.pt``.
 
 Hyperparameters come from ``hyperparams/<algo>.yml`` keyed by env id (``default``
 first, then the id's overrides, then the command line). Each run writes
@@ -31,10 +36,12 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from skygrip_agents import cli
 from skygrip_agents.training import ALGOS, train
 
+IMITATION_ALGOS = ("bc", "dagger")
+
 
 def build_parser() -> cli.ArgumentParser:
     p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--algo", default="ppo", choices=ALGOS)
+    p.add_argument("--algo", default="ppo", choices=ALGOS + IMITATION_ALGOS)
     cli.add_env_arguments(p)
     p.add_argument("--timesteps", type=cli.positive_int, help="override total_timesteps")
     p.add_argument("--n-envs", type=cli.positive_int, help="override n_envs")
@@ -48,12 +55,39 @@ def build_parser() -> cli.ArgumentParser:
                    help="continue a run folder from its newest checkpoint (--timesteps extends it)")
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    p.add_argument("--dataset", help="bc: the Minari dataset id (scripts/collect_demos.py)")
+    p.add_argument("--epochs", type=cli.positive_int, default=60, help="bc / dagger: epochs per fit")
+    p.add_argument("--rounds", type=cli.positive_int, default=6, help="dagger: rounds")
+    p.add_argument("--episodes-per-round", type=cli.positive_int, default=40,
+                   help="dagger: episodes per round")
     return p
+
+
+def _imitation(args) -> Path:
+    from skygrip_agents.imitation import train_bc, train_dagger
+    from skygrip_env import ConfigError
+
+    kwargs = cli.parse_env_kwargs(args.env_kwargs)
+    if args.algo == "bc":
+        if not args.dataset:
+            raise ConfigError("--algo bc needs --dataset ID (record one with scripts/collect_demos.py)")
+        if kwargs:
+            raise ConfigError("--algo bc trains on the dataset's own env settings; drop --env-kwargs")
+        return train_bc(args.env, args.dataset, seed=args.seed, out=args.out, record=vars(args),
+                        epochs=args.epochs)
+    return train_dagger(args.env, rounds=args.rounds, episodes_per_round=args.episodes_per_round,
+                        seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
+                        progress=not args.no_progress, epochs=args.epochs)
 
 
 def main(argv: list[str] | None = None) -> Path:
     args = build_parser().parse_args(argv)
     with cli.exit_on_error():
+        if args.algo in IMITATION_ALGOS:
+            run = _imitation(args)
+            timing = (run / "timing.yml").read_text().replace("\n", ", ").strip(", ")
+            print(f"wrote {run} ({timing})")
+            return run
         run = train(args.algo, args.env, env_kwargs=cli.parse_env_kwargs(args.env_kwargs),
                     timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, her=args.her,
                     hyperparams=args.hyperparams, eval_freq=args.eval_freq,

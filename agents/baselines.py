@@ -2,7 +2,8 @@
 
 Every agent has ``reset(seed)`` and ``act(obs) -> action``. Names: ``expert``,
 ``random``, ``zero``, ``sb3:PATH`` (a saved stable-baselines3 model;
-``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``)
+``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``),
+``torch:PATH`` (a BC / DAgger ``policy.pt``, :mod:`skygrip_agents.imitation`)
 or ``pretrained:NAME`` (a policy shipped with the package for the env's id: ``rl``,
 the best RL policy, or an algorithm; see :mod:`skygrip_agents.pretrained`).
 """
@@ -19,7 +20,7 @@ from skygrip_env import ConfigError, check_choice, check_obs_frame, heading_fram
 __all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "AGENT_NAMES",
            "PERCEPTIONS", "make_pretrained"]
 
-AGENT_NAMES = ("expert", "random", "zero", "sb3:PATH", "pretrained:NAME")
+AGENT_NAMES = ("expert", "random", "zero", "sb3:PATH", "torch:PATH", "pretrained:NAME")
 PERCEPTIONS = ("classical", "learned")  # the expert's detectors in obs_mode="rgbd"
 
 
@@ -181,20 +182,30 @@ def check_agent_name(name: str, env_id: str | None = None) -> str:
         if not any(Path(c).is_file() for c in candidates):
             raise ConfigError(f"agent {name}: no model file {path if sep else spec}")
         return name
+    if name.startswith("torch:") and len(name) > len("torch:"):
+        if not Path(name[6:]).is_file():
+            raise ConfigError(f"agent {name}: no policy file {name[6:]}")
+        return name
     if name.startswith("pretrained:") and len(name) > len("pretrained:"):
         if env_id is not None:
             from skygrip_agents.pretrained import policy_dir
 
             policy_dir(env_id, name.partition(":")[2])
         return name
-    raise ConfigError(f"agent {name!r} is unknown; use expert, random, zero, sb3:PATH or pretrained:NAME")
+    raise ConfigError(f"agent {name!r} is unknown; use expert, random, zero, sb3:PATH, torch:PATH or "
+                      "pretrained:NAME")
 
 
-def make_pretrained(name: str, env_id: str) -> SB3Agent:
-    """The shipped policy ``name`` (``rl`` or an algorithm) for ``env_id`` as an :class:`SB3Agent`."""
+def make_pretrained(name: str, env_id: str):
+    """The shipped policy ``name`` (``rl``, an algorithm, ``bc``, ``dagger``) for ``env_id``: an
+    :class:`SB3Agent`, or a :class:`~skygrip_agents.imitation.TorchPolicyAgent` for a ``policy.pt``."""
     from skygrip_agents.pretrained import policy_algo, policy_dir
 
     folder = policy_dir(env_id, name)
+    if (folder / "policy.pt").is_file():
+        from skygrip_agents.imitation import TorchPolicyAgent
+
+        return TorchPolicyAgent(folder / "policy.pt")
     stats = folder / "vecnormalize.pkl"
     return SB3Agent(f"{policy_algo(folder)}:{folder / 'model.zip'}", stats=stats if stats.is_file() else None)
 
@@ -218,4 +229,8 @@ def make_agent(name: str, env: gym.Env, perception: str = "classical"):
         if env.spec is None:
             raise ConfigError(f"agent {name}: the env has no registered id to pick a shipped policy by")
         return make_pretrained(name.partition(":")[2], env.spec.id)
+    if name.startswith("torch:"):
+        from skygrip_agents.imitation import TorchPolicyAgent
+
+        return TorchPolicyAgent(name[6:])
     return SB3Agent(name[4:])

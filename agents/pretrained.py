@@ -5,8 +5,9 @@ A policy lives in ``policies/<env_id>/<algo>/`` (beside this module) and holds
 with the model), ``config.yml`` (its hyperparameters), ``args.yml`` (the training
 arguments, ``algo`` among them), ``command.txt`` (the command that trained it) and
 ``result.json`` (its evaluate.py summary on the report seeds, 100000 up). A folder
-counts as shipped when it has ``model.zip``. ``policies/index.yml`` maps each env id
-to its best from-scratch RL policy::
+counts as shipped when it has ``model.zip`` (stable-baselines3) or ``policy.pt`` (a BC or
+DAgger policy of :mod:`skygrip_agents.imitation`, folders ``bc`` and ``dagger``).
+``policies/index.yml`` maps each env id to its best from-scratch RL policy::
 
     SkyGrip-Hover-v0:
       rl: ppo
@@ -27,6 +28,7 @@ __all__ = ["POLICIES", "ALIASES", "available", "policy_dir", "read_index", "poli
 POLICIES = Path(__file__).resolve().parent / "policies"  # the package's policies folder
 ALIASES = ("rl",)  # names resolved through index.yml
 MODEL = "model.zip"
+TORCH_MODEL = "policy.pt"  # BC / DAgger policies (skygrip_agents.imitation)
 
 
 def read_index(root: Path | None = None) -> dict[str, dict[str, str]]:
@@ -64,7 +66,8 @@ def available(env_id: str | None = None, *, root: Path | None = None) -> dict[st
         envs = [env_id]
     table = {}
     for env in envs:
-        algos = sorted(p.parent.name for p in (root / env).glob(f"*/{MODEL}"))
+        algos = sorted({p.parent.name for pattern in (MODEL, TORCH_MODEL)
+                        for p in (root / env).glob(f"*/{pattern}")})
         aliases = [a for a in ALIASES if index.get(env, {}).get(a) in algos]
         table[env] = aliases + algos
     return table

@@ -8,6 +8,7 @@ it holds, ~1.8 MB for the PPO recipes) and its ``vecnormalize.pkl`` into
 ``config.yml`` and ``args.yml``, writes ``command.txt`` (the train.py command that
 made the run) and, with ``--result``, the evaluate.py summary as ``result.json``.
 ``--rl`` makes it the env's ``pretrained:rl`` in ``agents/policies/index.yml``.
+A BC / DAgger run (``policy.pt``) ships its ``policy.pt`` with the same records.
 """
 
 from __future__ import annotations
@@ -23,7 +24,9 @@ from skygrip_agents.pretrained import POLICIES
 from skygrip_agents.training import algo_class
 from skygrip_env import ConfigError
 
-_FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "eval_freq", "eval_episodes", "her")
+_FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "eval_freq", "eval_episodes", "her",
+          "dataset", "rounds", "episodes_per_round", "epochs")
+_IMITATION_DEFAULTS = {"epochs": 60, "rounds": 6, "episodes_per_round": 40}
 
 
 def train_command(args: dict) -> str:
@@ -32,7 +35,8 @@ def train_command(args: dict) -> str:
     for key in _FLAGS:
         value = args.get(key)
         if value in (None, False, [], {}) or (key == "eval_freq" and value == 20000) \
-                or (key == "eval_episodes" and value == 10):
+                or (key == "eval_episodes" and value == 10) or _IMITATION_DEFAULTS.get(key) == value \
+                or (args["algo"] in ("bc", "dagger") and key in ("eval_freq", "eval_episodes")):
             continue
         flag = "--" + key.replace("_", "-")
         if key == "env_kwargs":
@@ -50,8 +54,14 @@ def ship(run: Path, rl: bool, result: Path | None) -> Path:
     algo, env_id = str(args["algo"]), str(args["env"])
     out = POLICIES / env_id / algo
     out.mkdir(parents=True, exist_ok=True)
-    algo_class(algo).load(run / "best_model.zip", device="cpu")  # it loads
-    shutil.copyfile(run / "best_model.zip", out / "model.zip")
+    if (run / "policy.pt").is_file():
+        from skygrip_agents.imitation import load_policy
+
+        load_policy(run / "policy.pt")  # it loads
+        shutil.copyfile(run / "policy.pt", out / "policy.pt")
+    else:
+        algo_class(algo).load(run / "best_model.zip", device="cpu")  # it loads
+        shutil.copyfile(run / "best_model.zip", out / "model.zip")
     for name in ("config.yml", "args.yml", "vecnormalize.pkl"):
         if (run / name).is_file():
             shutil.copyfile(run / name, out / name)
@@ -75,8 +85,8 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--result", type=Path, help="evaluate.py JSON of this model on the report seeds")
     args = p.parse_args(argv)
     with cli.exit_on_error():
-        if not (args.run / "best_model.zip").is_file():
-            raise ConfigError(f"{args.run} has no best_model.zip")
+        if not ((args.run / "best_model.zip").is_file() or (args.run / "policy.pt").is_file()):
+            raise ConfigError(f"{args.run} has no best_model.zip or policy.pt")
         print(f"wrote {ship(args.run, args.rl, args.result)}")
 
 

@@ -1,0 +1,111 @@
+"""BC and DAgger (plain torch): fitting, saving and loading, run folders, evaluate.py and shipping."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+from skygrip_agents.imitation import TorchPolicyAgent, fit, load_policy, save_policy, train_bc, train_dagger
+from skygrip_env import ConfigError, state_layout
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _states(n: int, seed: int = 0) -> np.ndarray:
+    env = gym.make("SkyGrip-Align-v0")
+    out = []
+    for i in range(n):
+        obs, _ = env.reset(seed=seed + i)
+        out.append(obs)
+    return np.array(out)
+
+
+def test_fit_learns_a_mapping_and_round_trips(tmp_path):
+    states = _states(64)
+    layout = state_layout("state")
+    # A target the heading frame makes simple: the action follows the target's offset in that frame.
+    from skygrip_env import to_heading_frame
+
+    actions = np.stack([np.clip(np.r_[to_heading_frame(s, "state")[layout.target_rel] * 5, 0, 0, 0], -1, 1)
+                        for s in states]).astype(np.float32)
+    policy, first = fit(states, actions, epochs=1, seed=0)
+    policy, last = fit(states, actions, epochs=300, seed=0)
+    assert last < 0.2 * first
+    save_policy(tmp_path / "policy.pt", policy, {"obs_dim": layout.size, "act_dim": 6, "hidden": [256, 256],
+                                                 "obs_frame": "heading"})
+    agent = TorchPolicyAgent(tmp_path / "policy.pt")
+    import torch
+
+    with torch.no_grad():
+        want = policy(torch.as_tensor(np.stack([to_heading_frame(states[3], "state")])))[0].numpy()
+    np.testing.assert_array_equal(agent.act(states[3]), want)
+    assert np.all(np.abs(agent.act(states[5])) <= 1.0)
+
+
+def test_bad_policy_files_are_named(tmp_path):
+    with pytest.raises(ConfigError, match="no policy file"):
+        load_policy(tmp_path / "missing.pt")
+    (tmp_path / "junk.pt").write_bytes(b"not a torch file")
+    with pytest.raises(ConfigError, match="cannot load .*junk.pt as a SkyGrip torch policy"):
+        load_policy(tmp_path / "junk.pt")
+    with pytest.raises(ConfigError, match="need as many"):
+        fit(np.zeros((3, 32)), np.zeros((2, 6)))
+
+
+def test_dagger_writes_a_run_that_evaluate_py_scores(tmp_path):
+    run = train_dagger("SkyGrip-Align-v0", rounds=2, episodes_per_round=2, out=tmp_path, epochs=2)
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert [r["round"] for r in config["round_log"]] == [0, 1]
+    assert config["round_log"][0]["success_flown"] == 1.0  # round 0 flies the expert
+    assert config["round_log"][1]["samples"] > config["round_log"][0]["samples"]
+    out = tmp_path / "eval.json"
+    subprocess.run([sys.executable, str(ROOT / "evaluate.py"), "--env", "SkyGrip-Align-v0", "--agent",
+                    f"torch:{run / 'policy.pt'}", "--episodes", "1", "--seed", "5", "--json", str(out),
+                    "--no-progress"], check=True, capture_output=True, timeout=300)
+    assert json.loads(out.read_text())["episodes"] == 1
+    with pytest.raises(ConfigError, match="obs_mode='state'"):
+        train_dagger("SkyGrip-Align-v0", env_kwargs={"obs_mode": "rgbd"}, out=tmp_path)
+    with pytest.raises(ConfigError, match="report seeds"):
+        train_dagger("SkyGrip-Align-v0", seed=99_000, out=tmp_path)
+
+
+def test_bc_trains_from_a_minari_dataset(tmp_path, monkeypatch):
+    from skygrip_agents.demos import collect_demos
+
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "datasets"))
+    collect_demos("SkyGrip-Align-v0", 2, "skygrip/align/bc-unit-v0", seed=11, ref_episodes=1)
+    run = train_bc("SkyGrip-Align-v0", "skygrip/align/bc-unit-v0", out=tmp_path, epochs=3)
+    settings = load_policy(run / "policy.pt")[1]
+    assert settings["dataset"] == "skygrip/align/bc-unit-v0" and settings["algo"] == "bc"
+    assert yaml.safe_load((run / "timing.yml").read_text())["samples"] > 50
+    with pytest.raises(ConfigError, match="recorded on SkyGrip-Align-v0, not SkyGrip-Hover-v0"):
+        train_bc("SkyGrip-Hover-v0", "skygrip/align/bc-unit-v0", out=tmp_path)
+
+
+def test_train_py_bc_needs_a_dataset(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "bc", "--env",
+                           "SkyGrip-Align-v0", "--out", str(tmp_path)], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode != 0
+    assert "--algo bc needs --dataset" in proc.stderr
+
+
+def test_shipped_torch_policies_are_listed_and_load(tmp_path):
+    from skygrip_agents.pretrained import available, policy_dir
+
+    run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
+    folder = tmp_path / "policies" / "SkyGrip-Hover-v0" / "dagger"
+    folder.mkdir(parents=True)
+    (folder / "policy.pt").write_bytes((run / "policy.pt").read_bytes())
+    assert "dagger" in available("SkyGrip-Hover-v0", root=tmp_path / "policies")["SkyGrip-Hover-v0"]
+    folder = policy_dir("SkyGrip-Hover-v0", "dagger", root=tmp_path / "policies")
+    agent = TorchPolicyAgent(folder / "policy.pt")
+    obs, _ = gym.make("SkyGrip-Hover-v0").reset(seed=0)
+    assert agent.act(obs).shape == (6,)
