@@ -27,5 +27,6 @@ SkyGrip-Align-v0:
   obs_frame: heading
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
-  total_timesteps: 3000000
+  total_timesteps: 1500000
   obs_frame: heading
+  env_kwargs: {terminate_on_success: false}

@@ -158,16 +158,18 @@ def test_tqc_without_sb3_contrib_is_a_clear_error(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_shipped_hover_policy_succeeds():
-    """The shipped ``pretrained:rl`` holds the Hover target on >= 9 of 10 seeds (2000..2009)."""
-    shipped = pretrained.available()[HOVER]
+@pytest.mark.parametrize("env_id", [HOVER, "SkyGrip-Align-v0"])
+def test_shipped_rl_policy_succeeds(env_id):
+    """The shipped ``pretrained:rl`` holds the target on >= 9 of 10 seeds (2000..2009), no contact."""
+    shipped = pretrained.available()[env_id]
     if not shipped:
-        pytest.fail(f"no policy is shipped for {HOVER}: add {pretrained.POLICIES}/{HOVER}/<algo>/ "
+        pytest.fail(f"no policy is shipped for {env_id}: add {pretrained.POLICIES}/{env_id}/<algo>/ "
                     f"(model.zip, vecnormalize.pkl, config.yml, args.yml, command.txt, result.json) and "
-                    f"map it in {pretrained.POLICIES / 'index.yml'} as `{HOVER}: {{rl: <algo>}}`")
+                    f"map it in {pretrained.POLICIES / 'index.yml'} as `{env_id}: {{rl: <algo>}}`")
     if "rl" not in shipped:
-        pytest.fail(f"{pretrained.POLICIES / 'index.yml'} names no shipped `rl` policy for {HOVER} "
+        pytest.fail(f"{pretrained.POLICIES / 'index.yml'} names no shipped `rl` policy for {env_id} "
                     f"(shipped: {', '.join(shipped)})")
-    run = evaluate(HOVER, "pretrained:rl", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
+    run = evaluate(env_id, "pretrained:rl", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
     assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:rl failed on seeds {failed}"
+    assert not any(r["termination_reason"] == "flower_contact" for r in run.results)

@@ -4,5 +4,7 @@
 #   SkyGrip-Hover-v0:
 #     rl: ppo
 #
+SkyGrip-Align-v0:
+  rl: ppo
 SkyGrip-Hover-v0:
   rl: ppo

@@ -1,0 +1,14 @@
+algo: ppo
+checkpoint_freq: null
+env: SkyGrip-Align-v0
+env_kwargs: []
+eval_episodes: 10
+eval_freq: 20000
+her: false
+hyperparams: null
+n_envs: null
+no_progress: true
+out: runs
+resume: null
+seed: 0
+timesteps: null
