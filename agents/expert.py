@@ -190,6 +190,9 @@ class ExpertAgent:
         calm, strong = self.settings.barrier_wind
         wind = self._guidance.wind_level
         scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)
+        if scale == 0.0:  # the same plan as a zero-weight barrier, without computing it in every rollout
+            self._mppi.clear_barrier()
+            return
         self._mppi.set_barrier(target.normal, face, scale)
 
     def _state_of(self, obs) -> np.ndarray:
