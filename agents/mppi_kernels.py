@@ -240,9 +240,8 @@ def _stage_cost(px, py, pz, vx, vy, vz, qw, qx, qy, qz, wx, wy, wz, goal, wts):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
-def _rotate(qw, qx, qy, qz, goal, i):
-    """R(q) r for the body-frame vector r = goal[i:i + 3]."""
-    rx, ry, rz = goal[i], goal[i + 1], goal[i + 2]
+def _rotate(qw, qx, qy, qz, rx, ry, rz):
+    """R(q) r for the body-frame vector r."""
     # R r = r + 2 w (q x r) + 2 q x (q x r), q = (qx, qy, qz)
     cx, cy, cz = qy * rz - qz * ry, qz * rx - qx * rz, qx * ry - qy * rx
     return (rx + 2.0 * (qw * cx + qy * cz - qz * cy),
@@ -251,18 +250,19 @@ def _rotate(qw, qx, qy, qz, goal, i):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
-def _normal_part(qw, qx, qy, qz, goal, i):
-    """n . R(q) r for the body-frame vector r = goal[i:i + 3] (n = goal[G_NORMAL:])."""
-    wx, wy, wz = _rotate(qw, qx, qy, qz, goal, i)
+def _normal_part(qw, qx, qy, qz, goal, rx, ry, rz):
+    """n . R(q) r for the body-frame vector r (n = goal[G_NORMAL:])."""
+    wx, wy, wz = _rotate(qw, qx, qy, qz, rx, ry, rz)
     return goal[G_NORMAL] * wx + goal[G_NORMAL + 1] * wy + goal[G_NORMAL + 2] * wz
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _plate_reach(qw, qx, qy, qz, goal):
     """How far the plate's nearest corner is in front of the body along n: n . R (r_e) - corners."""
-    return (_normal_part(qw, qx, qy, qz, goal, G_EE)
-            - abs(_normal_part(qw, qx, qy, qz, goal, G_PLATE_Y))
-            - abs(_normal_part(qw, qx, qy, qz, goal, G_PLATE_Z)))
+    # Constant indices: a tuple indexed by a runtime integer costs numba several times the math.
+    return (_normal_part(qw, qx, qy, qz, goal, goal[G_EE], goal[G_EE + 1], goal[G_EE + 2])
+            - abs(_normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Y], goal[G_PLATE_Y + 1], goal[G_PLATE_Y + 2]))
+            - abs(_normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Z], goal[G_PLATE_Z + 1], goal[G_PLATE_Z + 2])))
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
