@@ -4,7 +4,8 @@
 
 Reads every ``RUNS_DIR/<algo>/<env>_<n>/evaluations.npz`` (written by the
 EvalCallback during training: ``timesteps``, and ``successes``, one row of 0/1 per
-evaluation) with the run's ``args.yml`` (algo, env, seed). A run's curve is the
+evaluation) with the run's ``args.yml`` (algo, env, seed) and ``config.yml`` (runs of one
+algorithm with another observation frame or budget are separate lines). A run's curve is the
 success rate of each evaluation (the mean of its row) against env steps; each
 algorithm's line is the mean over its runs (seeds) on the env steps of its
 shortest run, with a shaded min-max band (``--band std``: mean +- one standard
@@ -61,7 +62,7 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
                 record = yaml.safe_load((run / "args.yml").read_text()) or {}
             except yaml.YAMLError as exc:
                 raise ConfigError(f"cannot read {run / 'args.yml'}: {exc}") from exc
-        algo = str(record.get("algo") or run.parent.name)
+        algo = str(record.get("algo") or run.parent.name) + _recipe_label(run)
         env_id = str(record.get("env") or run.name.rsplit("_", 1)[0])
         seed = record.get("seed")
         try:
@@ -80,6 +81,23 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
         curves.append(Curve(algo, env_id, None if seed is None else int(seed), run, timesteps[:n],
                             successes[:n].reshape(n, -1).mean(axis=1)))
     return curves, skipped
+
+
+def _recipe_label(run: Path) -> str:
+    """", heading frame, 400k steps" from the run's config.yml (empty without one): runs of one
+    algorithm under different recipes are different lines, not seeds of one."""
+    import yaml
+
+    path = run / "config.yml"
+    if not path.is_file():
+        return ""
+    try:
+        config = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"cannot read {path}: {exc}") from exc
+    label = ", heading frame" if config.get("obs_frame") == "heading" else ""
+    steps = config.get("total_timesteps")
+    return label + (f", {int(steps) / 1e3:g}k steps" if steps else "")
 
 
 def group_curves(curves: list[Curve]) -> dict[str, dict[str, list[Curve]]]:
