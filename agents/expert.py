@@ -167,6 +167,16 @@ class ExpertAgent:
         action = np.concatenate([u, q_des / _ARM_SCALE])
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
+    def applied(self, action: np.ndarray) -> None:
+        """The action the env actually got after the last :meth:`act`, when another policy flew
+        the step (DAgger: the expert labels the learner's states). Its disturbance observer and
+        MPPI's thrust estimate then follow what was flown, not what the expert proposed."""
+        action = np.asarray(action, dtype=float)
+        if action.shape != (6,):
+            raise ConfigError(f"applied: action of shape {action.shape}, expected (6,)")
+        self._observer.replace_command(action[:4])
+        self._mppi.applied(action[:4])
+
     # ------------------------------------------------------------------ parts
     def _set_barrier(self, mode, p: np.ndarray, arm_q: np.ndarray) -> None:
         """MPPI learns the end-effector's place (the arm's pose now) and the flower's plane.

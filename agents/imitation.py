@@ -225,6 +225,7 @@ def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: flo
             states.append(obs)
             labels.append(label)
             action = label if learner is None or rng.random() < beta else learner.act(obs)
+            expert.applied(action)  # its observer must see what was flown, not its own proposal
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
         successes += bool(info["is_success"])

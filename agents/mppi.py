@@ -380,6 +380,14 @@ class MPPI:
         self._u_prev = u
         return u
 
+    def applied(self, u: np.ndarray) -> None:
+        """The action a[0:4] the vehicle actually got after the last call, if not this planner's
+        (another policy flew the step): the thrust estimate and the Delta-u cost follow it."""
+        u = np.asarray(u, dtype=float)
+        if u.shape != (CONTROL_DIM,) or not np.all(np.isfinite(u)):
+            raise ValueError(f"applied: u={u!r} must be {CONTROL_DIM} finite numbers")
+        self._u_prev = np.clip(u, self._low, self._high)
+
     def _begin_step(self, state: np.ndarray) -> np.ndarray:
         """Model state x0 (14,) for this call; advances the thrust estimate."""
         state = np.asarray(state, dtype=float)

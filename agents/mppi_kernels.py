@@ -259,10 +259,10 @@ def _normal_part(qw, qx, qy, qz, goal, rx, ry, rz):
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _plate_reach(qw, qx, qy, qz, goal):
     """How far the plate's nearest corner is in front of the body along n: n . R (r_e) - corners."""
-    # Constant indices: a tuple indexed by a runtime integer costs numba several times the math.
-    return (_normal_part(qw, qx, qy, qz, goal, goal[G_EE], goal[G_EE + 1], goal[G_EE + 2])
-            - abs(_normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Y], goal[G_PLATE_Y + 1], goal[G_PLATE_Y + 2]))
-            - abs(_normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Z], goal[G_PLATE_Z + 1], goal[G_PLATE_Z + 2])))
+    ee = _normal_part(qw, qx, qy, qz, goal, goal[G_EE], goal[G_EE + 1], goal[G_EE + 2])
+    ay = _normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Y], goal[G_PLATE_Y + 1], goal[G_PLATE_Y + 2])
+    az = _normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Z], goal[G_PLATE_Z + 1], goal[G_PLATE_Z + 2])
+    return ee - abs(ay) - abs(az)
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")

@@ -77,3 +77,7 @@ class DisturbanceObserver:
     def record(self, x: np.ndarray, u: np.ndarray) -> None:
         """Remember the state ``x`` (13,) and the command ``u`` (4,) sent from it, for the next update."""
         self._last_x, self._last_u = x, u
+
+    def replace_command(self, u: np.ndarray) -> None:
+        """The command actually sent from the last recorded state, if it was not the one recorded."""
+        self._last_u = np.asarray(u, dtype=float)

@@ -109,3 +109,25 @@ def test_shipped_torch_policies_are_listed_and_load(tmp_path):
     agent = TorchPolicyAgent(folder / "policy.pt")
     obs, _ = gym.make("SkyGrip-Hover-v0").reset(seed=0)
     assert agent.act(obs).shape == (6,)
+
+
+def test_expert_labelling_another_policy_estimates_from_what_was_flown():
+    """DAgger's teacher: told the action actually flown, its disturbance estimate stays honest."""
+    from skygrip_agents import ExpertAgent
+
+    def estimate(tell: bool) -> float:
+        env = gym.make("SkyGrip-Align-v0", wind_speed=0.0, gust_std=0.0)
+        expert = ExpertAgent.for_env("SkyGrip-Align-v0", control_dt=env.unwrapped.control_dt)
+        obs, _ = env.reset(seed=1)
+        expert.reset(1)
+        flown = np.array([-0.02, 0.0, 0.0, 0.0, 0.0, 0.0], dtype=np.float32)  # near hover, no rates
+        for _ in range(40):
+            expert.act(obs)
+            if tell:
+                expert.applied(flown)
+            obs, *_ = env.step(flown)
+        return float(np.linalg.norm(expert._observer.force))
+
+    assert estimate(tell=True) < 0.5 * estimate(tell=False)
+    with pytest.raises(ConfigError, match="expected \\(6,\\)"):
+        ExpertAgent.for_env("SkyGrip-Align-v0").applied(np.zeros(4))
