@@ -173,3 +173,14 @@ def test_shipped_rl_policy_succeeds(env_id):
     failed = [r["seed"] for r in run.results if not r["success"]]
     assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:rl failed on seeds {failed}"
     assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
+
+
+@pytest.mark.slow
+def test_shipped_bc_policy_succeeds():
+    """The shipped ``pretrained:bc`` (Align) holds the target on >= 9 of 10 seeds (2000..2009), no contact."""
+    env_id = "SkyGrip-Align-v0"
+    assert "bc" in pretrained.available()[env_id], f"no bc policy is shipped for {env_id}"
+    run = evaluate(env_id, "pretrained:bc", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
+    failed = [r["seed"] for r in run.results if not r["success"]]
+    assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:bc failed on seeds {failed}"
+    assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
