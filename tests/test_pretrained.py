@@ -176,11 +176,12 @@ def test_shipped_rl_policy_succeeds(env_id):
 
 
 @pytest.mark.slow
-def test_shipped_bc_policy_succeeds():
-    """The shipped ``pretrained:bc`` (Align) holds the target on >= 9 of 10 seeds (2000..2009), no contact."""
+@pytest.mark.parametrize("name", ["bc", "dagger"])
+def test_shipped_imitation_policy_succeeds(name):
+    """Shipped ``pretrained:bc|dagger`` (Align): >= 9 of 10 seeds (2000..2009) succeed, no contact."""
     env_id = "SkyGrip-Align-v0"
-    assert "bc" in pretrained.available()[env_id], f"no bc policy is shipped for {env_id}"
-    run = evaluate(env_id, "pretrained:bc", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
+    assert name in pretrained.available()[env_id], f"no {name} policy is shipped for {env_id}"
+    run = evaluate(env_id, f"pretrained:{name}", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
-    assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:bc failed on seeds {failed}"
+    assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:{name} failed on seeds {failed}"
     assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
