@@ -85,14 +85,13 @@ def main(argv: list[str] | None = None) -> Path:
     with cli.exit_on_error():
         if args.algo in IMITATION_ALGOS:
             run = _imitation(args)
-            timing = (run / "timing.yml").read_text().replace("\n", ", ").strip(", ")
-            print(f"wrote {run} ({timing})")
-            return run
-        run = train(args.algo, args.env, env_kwargs=cli.parse_env_kwargs(args.env_kwargs),
-                    timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, her=args.her,
-                    hyperparams=args.hyperparams, eval_freq=args.eval_freq,
-                    eval_episodes=args.eval_episodes, out=args.out, record=vars(args), resume=args.resume,
-                    progress=not args.no_progress, checkpoint_freq=args.checkpoint_freq)
+        else:
+            run = train(args.algo, args.env, env_kwargs=cli.parse_env_kwargs(args.env_kwargs),
+                        timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, her=args.her,
+                        hyperparams=args.hyperparams, eval_freq=args.eval_freq,
+                        eval_episodes=args.eval_episodes, out=args.out, record=vars(args),
+                        resume=args.resume, progress=not args.no_progress,
+                        checkpoint_freq=args.checkpoint_freq)
     timing = (run / "timing.yml").read_text().replace("\n", ", ").strip(", ")
     print(f"wrote {run} ({timing})")
     return run

@@ -186,23 +186,19 @@ class ExpertAgent:
         real flower (not Hover's free-space point), outside SEARCH, and while the UAV is
         in front of the flower (behind it the plane means nothing).
         """
-        tip = spec.rot_x(float(arm_q[0] + arm_q[1]))  # the plate's axes in the body frame
-        axes = np.stack((tip[:, 1] * spec.PLATE_HALF_SIZE[1], tip[:, 2] * spec.PLATE_HALF_SIZE[2]))
-        self._mppi.set_end_effector(spec.arm_forward_kinematics(arm_q), axes)
-        target = self._target
-        if target is None or self.settings.free_space_target or mode == Mode.SEARCH:
-            self._mppi.clear_barrier()
-            return
-        face = target.position - self.settings.standoff * target.normal  # the flower's surface
-        if float(np.dot(p - face, target.normal)) <= 0.0:
-            self._mppi.clear_barrier()
-            return
-        calm, strong = self.settings.barrier_wind
-        wind = self._guidance.wind_level
-        scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)
+        target, scale = self._target, 0.0
+        if target is not None and not self.settings.free_space_target and mode != Mode.SEARCH:
+            face = target.position - self.settings.standoff * target.normal  # the flower's surface
+            if float(np.dot(p - face, target.normal)) > 0.0:
+                calm, strong = self.settings.barrier_wind
+                wind = self._guidance.wind_level
+                scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)
         if scale == 0.0:  # the same plan as a zero-weight barrier, without computing it in every rollout
             self._mppi.clear_barrier()
             return
+        tip = spec.rot_x(float(arm_q[0] + arm_q[1]))  # the plate's axes in the body frame
+        axes = np.stack((tip[:, 1] * spec.PLATE_HALF_SIZE[1], tip[:, 2] * spec.PLATE_HALF_SIZE[2]))
+        self._mppi.set_end_effector(spec.arm_forward_kinematics(arm_q), axes)
         self._mppi.set_barrier(target.normal, face, scale)
 
     def _state_of(self, obs) -> np.ndarray:
