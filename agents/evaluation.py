@@ -26,7 +26,7 @@ import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_agents.baselines import check_agent_name, make_agent
-from skygrip_agents.plots import plot_episodes, video_frame, write_video
+from skygrip_agents.plots import plot_episodes, plot_missions, video_frame, write_video
 from skygrip_agents.statistics import summarize
 from skygrip_env import ConfigError
 
@@ -48,8 +48,14 @@ class EpisodeLog:
     ee_error: list[float] = field(default_factory=list)
     fsm_state: list[str] = field(default_factory=list)
     action: list[list[float]] = field(default_factory=list)
+    #: Missions only: per-episode figures and the flowers' targets (for the top-down plot).
+    mission: dict[str, Any] = field(default_factory=dict)
 
     def record(self, info: dict, action, fsm_state: str | None) -> None:
+        if "flower_done" in info:  # a mission: note when each flower was done
+            times = self.mission.setdefault("_done_times", {})
+            for i in info["pollinated_order"]:
+                times.setdefault(int(i), round(float(info["time"]), 3))
         self.time.append(float(info["time"]))
         for key in ("uav_pos", "uav_quat", "arm_q", "ee_pos"):
             getattr(self, key).append(np.asarray(info[key], dtype=float).round(5).tolist())
@@ -82,6 +88,8 @@ def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> t
         crash |= reason in ("crash", "out_of_room", "non_finite")
         if terminated or truncated:
             break
+    if "flower_done" in info:
+        _mission_result(log, info)
     estimate = getattr(agent, "target_estimate", None)
     success = bool(info["is_success"])  # the episode's outcome, as SB3 / rl-zoo read it
     result = {
@@ -98,7 +106,29 @@ def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> t
         "target_estimate_error_m": None if estimate is None
         else float(np.linalg.norm(np.asarray(estimate) - info["target_pos"])),
     }
+    if log.mission:
+        result.update({k: v for k, v in log.mission.items() if k not in ("flower_targets", "layout")})
     return result, log
+
+
+def _mission_result(log: EpisodeLog, info: dict) -> None:
+    """A mission's per-episode figures (SkyGrip-Pollinate): flowers done, when, in which order."""
+    done = log.mission.pop("_done_times", {})
+    mission_time = float(info["time"])
+    count = int(info["flowers_done"])
+    times = [done[i] for i in info["pollinated_order"] if i in done]
+    log.mission.update({
+        "flowers_pollinated": count,
+        "num_targets": int(info["num_targets"]),
+        "pollinated_order": [int(i) for i in info["pollinated_order"]],
+        "pollination_times_s": times,
+        "mission_time_s": mission_time,
+        # Mean time per pollinated flower over the whole episode (start to the last pollination).
+        "time_per_flower_s": (times[-1] / count) if count else None,
+        "flowers_per_minute": 60.0 * count / mission_time if mission_time > 0 else 0.0,
+        "flower_targets": np.asarray(info["flower_targets"], dtype=float).round(4).tolist(),
+        "layout": info.get("layout"),
+    })
 
 
 # ---------------------------------------------------------------- N episodes
@@ -260,6 +290,8 @@ def save_outputs(run: Evaluation, summary: dict[str, Any], json_path: Path | Non
         written.append(write_json(json_path, summary))
     if plot_dir:
         written += plot_episodes(run.logs, run.results, Path(plot_dir), threshold=run.success_threshold)
+        if run.logs and run.logs[0].mission:
+            written += plot_missions(run.logs, run.results, Path(plot_dir))
     if video_dir and run.frames:
         name = f"{run.env_id}_{run.agent.replace(':', '_').replace('/', '_')}_seed{run.seed}.mp4"
         written.append(write_video(run.frames, Path(video_dir) / name, fps=run.render_fps))

@@ -141,17 +141,19 @@ class ExpertAgent:
             return self.act(single)[None], state
         return self.act(observation), state
 
-    def act(self, obs) -> np.ndarray:
-        """Action (6,) float32 in [-1, 1] for observation ``obs``."""
+    def act(self, obs, target: Target | None = None) -> np.ndarray:
+        """Action (6,) float32 in [-1, 1] for observation ``obs``.
+
+        ``target`` (a :class:`~skygrip_agents.guidance.Target`) overrides the target the
+        observation or perception gives: a mission planner picks the flower this way.
+        """
         layout = self._layout
         state = self._state_of(obs)
         p, quat = state[layout.uav_pos], state[layout.uav_quat]
         v, w = state[layout.uav_vel], state[layout.uav_rate]
         arm_q, ee = state[layout.arm_q], state[layout.ee_pos]
-        x = np.concatenate([p, v, quat, w])  # MPPI's model state (quad_model's order)
-        self._mppi.external_force = self._observer.update(x)
-        self._guidance.observe_disturbance(self._mppi.external_force)
-        self._target = self._observe_target(obs, state)
+        x = self._observe_motion(state)
+        self._target = self._observe_target(obs, state) if target is None else target
         mode = self._fsm.step(self._guidance.fsm_inputs(self._t, self._target, p, v, ee))
         self._set_barrier(mode, p, arm_q)
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
@@ -166,6 +168,49 @@ class ExpertAgent:
         self._steps += 1
         action = np.concatenate([u, q_des / _ARM_SCALE])
         return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    def fly(self, obs, ref_pos: np.ndarray, ref_vel: np.ndarray, yaw: float) -> np.ndarray:
+        """Action that flies the UAV along a reference (transit between flowers), arm at rest.
+
+        ``ref_pos`` (m) and ``ref_vel`` (m/s) are world-frame, ``yaw`` in rad; the FSM
+        does not advance and no clearance barrier is set (the planner keeps the route clear).
+        """
+        x = self._observe_motion(self._state_of(obs))
+        self._mppi.clear_barrier()
+        if self._steps % self.settings.solve_every == 0:
+            u = self._mppi.command(x, np.asarray(ref_pos, float), float(yaw), np.asarray(ref_vel, float))
+        else:
+            u = self._mppi.feedback_command(x)
+        self._observer.record(x, u)
+        self._t += self.control_dt
+        self._steps += 1
+        action = np.concatenate([u, np.zeros(2)])
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    def next_target(self) -> None:
+        """Start over on a new flower mid-episode: the FSM, the reference, the arm and the
+        perception restart; the disturbance estimate and MPPI's plan carry on."""
+        self._fsm.reset(self._t)
+        self._guidance.restart()
+        self._arm.reset()
+        if self._perception is not None:
+            self._perception.reset()
+        self._target = None
+
+    @property
+    def completed(self) -> bool:
+        """Whether the FSM has reached DONE (held the target) since the last target began."""
+        return bool(self._fsm.state.completed)
+
+    def _observe_motion(self, state: np.ndarray) -> np.ndarray:
+        """MPPI's model state from the observation, with the disturbance estimate updated."""
+        layout = self._layout
+        p, quat = state[layout.uav_pos], state[layout.uav_quat]
+        v, w = state[layout.uav_vel], state[layout.uav_rate]
+        x = np.concatenate([p, v, quat, w])  # MPPI's model state (quad_model's order)
+        self._mppi.external_force = self._observer.update(x)
+        self._guidance.observe_disturbance(self._mppi.external_force)
+        return x
 
     def applied(self, action: np.ndarray) -> None:
         """The action the env actually got after the last :meth:`act`, when another policy flew

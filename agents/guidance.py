@@ -92,6 +92,11 @@ class Guidance:
         self._ref: np.ndarray | None = None  # m, world
         self._wind = 0.0  # N, low-passed magnitude of the disturbance estimate
 
+    def restart(self) -> None:
+        """A new target mid-episode: the reference restarts at the UAV; the wind level stays."""
+        self._search_yaw = None
+        self._ref = None
+
     def observe_disturbance(self, force: np.ndarray) -> None:
         """Take in the disturbance observer's estimate (N, world) for the wind-dependent standoff."""
         magnitude = float(np.linalg.norm(force))

@@ -15,7 +15,7 @@ import numpy as np
 if TYPE_CHECKING:
     from skygrip_agents.evaluation import EpisodeLog
 
-__all__ = ["plot_episodes", "video_frame", "write_video"]
+__all__ = ["plot_episodes", "plot_missions", "video_frame", "write_video"]
 
 
 def plot_episodes(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path, threshold: float,
@@ -58,6 +58,51 @@ def plot_episodes(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return paths + [path]
+
+
+def plot_missions(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path,
+                  max_episodes: int = 10) -> list[Path]:
+    """Top-down view of each mission episode: the UAV's path, the benches (farm layout) and the
+    target flowers, numbered in the order they were pollinated (grey x: not pollinated)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.patches as patches
+    import matplotlib.pyplot as plt
+
+    from skygrip_env import farm_layout as farm
+
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for log, result in list(zip(logs, results, strict=True))[:max_episodes]:
+        fig, ax = plt.subplots(figsize=(5.6, 5.6))
+        if log.mission.get("layout") == "farm":
+            for centre, half in farm.bench_boxes()[::2]:  # the lower tiers carry the footprint
+                ax.add_patch(patches.Rectangle(centre[:2] - half[:2], 2 * half[0], 2 * half[1],
+                                               color="0.8", zorder=0))
+        ax.add_patch(patches.Circle(farm.HOME_PAD[:2], farm.HOME_PAD_RADIUS, color="tab:blue", alpha=0.3))
+        path = np.array(log.uav_pos)
+        ax.plot(path[:, 0], path[:, 1], lw=1.2, color="tab:blue", label="UAV path")
+        targets = np.array(log.mission["flower_targets"])
+        order = log.mission["pollinated_order"]
+        for i, target in enumerate(targets):
+            if i in order:
+                ax.scatter(*target[:2], s=260, c="gold", edgecolors="k", zorder=3)
+                ax.annotate(str(order.index(i) + 1), target[:2], ha="center", va="center", fontsize=9,
+                            zorder=4)
+            else:
+                ax.scatter(*target[:2], s=80, c="0.5", marker="x", zorder=3)
+        status = "success" if result["success"] else f"failed: {result['termination_reason']}"
+        ax.set(xlim=(-3, 3), ylim=(-3, 3), aspect="equal", xlabel="x [m]", ylabel="y [m]",
+               title=f"seed {log.seed}: {log.mission['flowers_pollinated']}/{log.mission['num_targets']} "
+                     f"flowers, {status}")
+        ax.legend(loc="upper right", fontsize=8)
+        fig.tight_layout()
+        path_png = out / f"mission_{log.seed}.png"
+        fig.savefig(path_png, dpi=110)
+        plt.close(fig)
+        paths.append(path_png)
+    return paths
 
 
 def video_frame(env: gym.Env, obs=None) -> np.ndarray:

@@ -46,7 +46,28 @@ def summarize(env_id: str, agent: str, seed: int, results: list[dict], wall: flo
             [r["target_estimate_error_m"] for r in results if r["target_estimate_error_m"] is not None]),
         "target_estimate_missing": sum(r["target_estimate_error_m"] is None for r in results),
         "ee_clearance_min_m": float(min(r["ee_clearance_min_m"] for r in results)) if n else None,
+        **_mission_summary(results),
         "per_episode": results,
+    }
+
+
+def _mission_summary(results: list[dict]) -> dict[str, Any]:
+    """A mission's figures over the episodes (SkyGrip-Pollinate), or nothing for one-flower tasks."""
+    if not results or "flowers_pollinated" not in results[0]:
+        return {}
+    n = len(results)
+    done = [r["flowers_pollinated"] for r in results]
+    per_flower = [r["time_per_flower_s"] for r in results if r["time_per_flower_s"] is not None]
+    successes = [r for r in results if r["success"]]
+    return {
+        "mission_success_rate": len(successes) / n,
+        "mission_success_ci95": list(wilson_interval(len(successes), n)),
+        "num_targets": results[0]["num_targets"],
+        "flowers_pollinated_mean": float(np.mean(done)),
+        "flowers_pollinated_total": int(sum(done)),
+        "time_per_flower_median_s": _median_or_none(per_flower),
+        "flowers_per_minute_median": float(np.median([r["flowers_per_minute"] for r in results])),
+        "mission_time_median_s": _median_or_none([r["mission_time_s"] for r in successes]),
     }
 
 
@@ -78,6 +99,18 @@ def format_table(s: dict[str, Any]) -> str:
         ("sim / wall seconds", f"{s['sim_seconds']:.1f} / {s['wall_seconds']:.1f} "
                                f"({s['sim_seconds'] / max(s['wall_seconds'], 1e-9):.1f}x real time)"),
     ]
+    if "mission_success_rate" in s:
+        lo, hi = s["mission_success_ci95"]
+        per_flower, mission = s["time_per_flower_median_s"], s["mission_time_median_s"]
+        rows[3:4] = [
+            ("mission success rate", f"{100 * s['mission_success_rate']:.1f}%  (Wilson 95%: "
+                                     f"{100 * lo:.1f}-{100 * hi:.1f}%), all {s['num_targets']} flowers"),
+            ("flowers pollinated per episode", f"{s['flowers_pollinated_mean']:.2f} of {s['num_targets']} "
+                                               f"({s['flowers_pollinated_total']} in all)"),
+            ("time per flower median", "-" if per_flower is None else f"{per_flower:.2f} s"),
+            ("flowers per minute median", f"{s['flowers_per_minute_median']:.2f}"),
+            ("mission time median (successes)", "-" if mission is None else f"{mission:.2f} s"),
+        ]
     width = max(len(k) for k, _ in rows)
     lines = [f"| {'metric'.ljust(width)} | value", f"|{'-' * (width + 2)}|{'-' * 40}"]
     lines += [f"| {k.ljust(width)} | {v}" for k, v in rows]

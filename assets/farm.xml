@@ -33,6 +33,13 @@
     <texture name="disc" type="2d" builtin="checker" rgb1="0.28 0.16 0.06" rgb2="0.2 0.1 0.04" mark="random" random="0.3" markrgb="0.4 0.25 0.08" width="64" height="64"/>
     <material name="disc" texture="disc" texrepeat="6 6" specular="0.05"/>
     <material name="sepal" rgba="0.2 0.42 0.12 1"/>
+    <!-- The mission's benches, home pad and closed buds (green: no target). -->
+    <texture name="bench" type="2d" builtin="checker" rgb1="0.55 0.5 0.44" rgb2="0.5 0.45 0.4" width="64" height="64"/>
+    <material name="bench" texture="bench" texrepeat="12 3"/>
+    <material name="bench_top" rgba="0.32 0.26 0.2 1"/>
+    <material name="pad" rgba="0.15 0.35 0.75 1"/>
+    <material name="bud_petal" rgba="0.3 0.55 0.2 1"/>
+    <material name="bud_disc" rgba="0.22 0.4 0.14 1"/>
   </asset>
   <default>
     <default class="room">

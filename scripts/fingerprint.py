@@ -32,7 +32,7 @@ except ImportError:  # before the package was installed as skygrip_agents
     from agents import ExpertAgent  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-CASES = [(env_id, {}, "classical") for env_id in skygrip_env.ENV_IDS] + [
+CASES = [(env_id, {}, "classical") for env_id in skygrip_env.TASK_IDS] + [
     ("SkyGrip-Align-v0", {"obs_mode": "goal"}, "classical"),
     ("SkyGrip-Approach-v0", {"obs_mode": "rgbd"}, "classical"),
     ("SkyGrip-Align-v0", {"obs_mode": "rgbd"}, "learned"),
@@ -87,7 +87,7 @@ def main() -> None:
         key = f"actions {env_id} {kwargs or ''} {perception}".strip()
         report[key] = action_hash(env_id, kwargs, perception, seed=11, steps=args.steps)
         print(key, report[key], flush=True)
-    for env_id in skygrip_env.ENV_IDS:
+    for env_id in skygrip_env.TASK_IDS:
         key = f"evaluate.py {env_id} 3 episodes from seed 100000"
         summary = json_summary(["--env", env_id, "--episodes", "3", "--seed", "100000"])
         report[key] = hashlib.sha256(json.dumps(summary, sort_keys=True).encode()).hexdigest()[:16]

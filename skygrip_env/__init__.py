@@ -24,7 +24,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import importlib
 
 # Light at import (numpy only): ids, errors, validators, figures, layout, geometry.
-from skygrip_env import robot_spec, scene
+from skygrip_env import farm_layout, robot_spec, scene
 from skygrip_env.config import ACTION_MODES, HOVER_NORMAL, HOVER_TARGET, OBS_MODES
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import (
@@ -52,12 +52,13 @@ from skygrip_env.geometry import (
     yaw_quat,
 )
 from skygrip_env.observation import ACTION_DIM, StateLayout, state_layout
-from skygrip_env.registration import ENV_IDS, register_envs
+from skygrip_env.registration import ENV_IDS, MISSION_IDS, TASK_IDS, register_envs, supported_obs_modes
 
 # Loaded on first use (MuJoCo, dm_control, GL): agents that only read observations never pay for them.
 _LAZY = {
     "SkyGripEnv": "skygrip_env.core",
     "HoverEnv": "skygrip_env.tasks", "ApproachEnv": "skygrip_env.tasks", "AlignEnv": "skygrip_env.tasks",
+    "PollinateEnv": "skygrip_env.mission",
     "CameraRig": "skygrip_env.ground_truth", "place_camera": "skygrip_env.ground_truth",
     "flower_pollination_point": "skygrip_env.ground_truth", "flower_normal": "skygrip_env.ground_truth",
     "Renderer": "skygrip_env.rendering",
@@ -79,12 +80,13 @@ def __dir__() -> list[str]:
 __version__ = "0.1.0"
 __all__ = [
     # ids and envs
-    "ENV_IDS", "register_envs", "SkyGripEnv", "HoverEnv", "ApproachEnv", "AlignEnv",
+    "ENV_IDS", "TASK_IDS", "MISSION_IDS", "register_envs", "supported_obs_modes", "SkyGripEnv", "HoverEnv", "ApproachEnv",
+    "AlignEnv", "PollinateEnv",
     "OBS_MODES", "ACTION_MODES", "HOVER_TARGET", "HOVER_NORMAL",
     # errors and the validators every part uses
     "SkyGripError", "ConfigError", "ActionError", "check_range", "check_choice", "check_int", "check_bool",
     # figures of the robot and the farm
-    "robot_spec", "scene",
+    "robot_spec", "scene", "farm_layout",
     # observation layout
     "ACTION_DIM", "StateLayout", "state_layout",
     # heading-frame observations (a wrapper for learned policies)

@@ -112,7 +112,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self._episode: EpisodeStart | None = None
         self._flowers: list[FlowerPose] = []
         # (front-face centre, normal, radius) per flower head, for info["ee_clearance"].
-        self._head_fronts: list = [((0.0, 0.0, -100.0), (1.0, 0.0, 0.0), 0.0)] * self.num_flowers
+        self._head_fronts: list = [((0.0, 0.0, -100.0), (1.0, 0.0, 0.0), 0.0)] * self._scene_flowers()
         if obs_mode == "goal":
             # Only here: SB3 treats any env with compute_reward as goal-conditioned.
             self.compute_reward = self._compute_reward
@@ -121,7 +121,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
     def _build_model(self) -> None:
         width = max(self.image_size[0], self.render_size[0])
         height = max(self.image_size[1], self.render_size[1])
-        options = scene.SceneOptions(self.num_flowers, width, height)
+        options = self._scene_options(width, height)
         xml, assets = scene.build_model_xml(options)
         self.model = mujoco.MjModel.from_xml_string(xml, assets)
         self.model.opt.timestep = self.physics_dt
@@ -133,7 +133,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self._arm_qadr = [m.jnt_qposadr[m.joint(f"quadrotor/arm_joint{j}").id] for j in (1, 2)]
         self._arm_dadr = [m.jnt_dofadr[m.joint(f"quadrotor/arm_joint{j}").id] for j in (1, 2)]
         self._contacts = ContactClassifier(m)
-        self._flower_handles = [scene.FlowerHandles(m, i) for i in range(self.num_flowers)]
+        self._flower_handles = [scene.FlowerHandles(m, i) for i in range(self._scene_flowers())]
         self._flight = FlightStack(m, self.data, self.action_mode, self.physics_dt, self.n_substeps,
                                    self._body_id)
         self._faults = Faults(self.faults, m, self._flight.rotor_ids, self._body_id, "quadrotor/arm_camera",
@@ -161,6 +161,27 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
     # ------------------------------------------------------------------ task hooks
     def _sample_episode(self, rng: np.random.Generator) -> EpisodeStart:
         raise NotImplementedError
+
+    def _scene_flowers(self) -> int:
+        """How many flower models the scene compiles (targets and distractors)."""
+        return self.num_flowers
+
+    def _scene_options(self, width: int, height: int) -> scene.SceneOptions:
+        return scene.SceneOptions(self._scene_flowers(), width, height)
+
+    def _advance_success(self, info: dict[str, Any], reason: str | None) -> bool:
+        """Advance the hold on this step's ``info``; True on the step the episode succeeds.
+
+        Sets ``info["hold_time"]``, ``info["is_success"]`` and ``info["success_held"]``.
+        """
+        within = info["within_tolerance"]
+        self._hold = self._hold + self.control_dt if within else 0.0
+        # The hold completes on a step within tolerance (hold_time=0 succeeds on the first one).
+        just_succeeded = within and not self._succeeded and self._hold >= self.hold_time - 1e-9
+        self._succeeded = (self._succeeded or just_succeeded) and reason is None  # a failure undoes it
+        info["hold_time"] = self._hold
+        info["is_success"] = info["success_held"] = self._succeeded
+        return just_succeeded
 
     # ------------------------------------------------------------------ flowers
     def _place_flower(self, i: int, pose: FlowerPose) -> None:
@@ -224,22 +245,18 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         if reason == "non_finite":
             recover_from_divergence(m, d)
         prev_action, self._prev_action = self._prev_action, a  # the observation shows this action
-        obs = self._get_obs()
         info = self._get_info(contact, reason)
-        within = info["within_tolerance"]
-        self._hold = self._hold + self.control_dt if within else 0.0
-        # The hold completes on a step within tolerance (hold_time=0 succeeds on the first one).
-        just_succeeded = within and not self._succeeded and self._hold >= self.hold_time - 1e-9
-        self._succeeded = (self._succeeded or just_succeeded) and reason is None  # a failure undoes it
-        info["hold_time"] = self._hold
-        info["is_success"] = info["success_held"] = self._succeeded
+        just_succeeded = self._advance_success(info, reason)
         reward, terms = self._get_reward(info, a, prev_action, failed=reason is not None,
                                          just_succeeded=just_succeeded)
         info.update(terms)
+        # After the success update (a mission's observation shows which flowers are done);
+        # neither the info nor the reward draws from the RNG, so the draws keep their order.
+        obs = self._get_obs()
         terminated = reason is not None or (self.terminate_on_success and self._succeeded)
         if reason is None and self._succeeded and self.terminate_on_success:
             info["termination_reason"] = "success"
-        return obs, reward, terminated, False, info
+        return obs, reward, terminated, self._truncated(), info
 
     # ------------------------------------------------------------------ step parts
     def _check_action(self, action) -> np.ndarray:
@@ -313,6 +330,11 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         """The registered ``max_episode_steps`` (gym.make hands the unwrapped env a spec without it)."""
         registered = gym.registry.get(self.spec.id) if self.spec is not None else None
         return registered.max_episode_steps if registered is not None else None
+
+    def _truncated(self) -> bool:
+        """Whether the env itself ends the episode on time (the registered ids leave it to
+        Gymnasium's TimeLimit; the mission sets its own limit)."""
+        return False
 
     def _episode_seconds(self) -> float:
         limit = self._episode_limit()

@@ -10,11 +10,14 @@ import numpy as np
 
 @dataclass(frozen=True)
 class FlowerPose:
-    """A sunflower's randomized figures: disc centre (world, m), facing yaw (rad), head radius (m)."""
+    """A sunflower's randomized figures: disc centre (world, m), facing yaw (rad), head radius (m),
+    and the height (m) of its base body: 0 on the floor (a pedestal and pot); on a bench, the
+    tier's top minus the pedestal's height, so the pot stands on the tier."""
 
     disc_center: np.ndarray
     yaw: float
     head_radius: float
+    base_z: float = 0.0
 
     @property
     def normal(self) -> np.ndarray:

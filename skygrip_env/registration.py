@@ -15,13 +15,26 @@ and rl-zoo's ``--gym-packages skygrip_env`` imports it the same way.
 
 from __future__ import annotations
 
-#: id -> (entry point, max_episode_steps at 50 Hz).
-ENV_SPECS: dict[str, tuple[str, int]] = {
+#: id -> (entry point, max_episode_steps at 50 Hz; None: the env truncates itself).
+ENV_SPECS: dict[str, tuple[str, int | None]] = {
     "SkyGrip-Hover-v0": ("skygrip_env.tasks:HoverEnv", 500),
     "SkyGrip-Approach-v0": ("skygrip_env.tasks:ApproachEnv", 1000),
     "SkyGrip-Align-v0": ("skygrip_env.tasks:AlignEnv", 400),
+    # The mission's time limit scales with its num_flowers: the env truncates itself.
+    "SkyGrip-Pollinate-v0": ("skygrip_env.mission:PollinateEnv", None),
 }
 ENV_IDS = tuple(ENV_SPECS)
+#: The one-flower tasks (one target per episode; every obs mode).
+TASK_IDS = ENV_IDS[:3]
+#: The missions (several targets per episode).
+MISSION_IDS = ENV_IDS[3:]
+
+
+def supported_obs_modes(env_id: str) -> tuple[str, ...]:
+    """The ``obs_mode`` values ``env_id`` accepts (a mission has no single goal: no "goal")."""
+    if env_id not in ENV_SPECS:
+        raise ValueError(f"unknown env id {env_id!r}; known: {list(ENV_SPECS)}")
+    return ("state", "rgbd") if env_id in MISSION_IDS else ("state", "rgbd", "goal")
 
 
 def register_envs() -> None:

@@ -65,6 +65,10 @@ class SceneOptions:
     num_flowers: int = 1
     offscreen_width: int = 640
     offscreen_height: int = 480
+    #: The mission's farm: two tiered benches (mocap, movable out of the room) and a home pad.
+    benches: bool = False
+    #: The last ``buds`` flowers are drawn as closed green buds (distractors of the mission).
+    buds: int = 0
 
 
 def _asset_path(name: str) -> str:
@@ -117,9 +121,13 @@ def _apply_robot_spec(robot: mjcf.RootElement) -> None:
         servo.forcerange = (-torque, torque)
 
 
-def _add_flower(root: mjcf.RootElement, i: int) -> None:
-    """Add flower ``i`` as three mocap bodies at their compile-time (largest) size."""
+def _add_flower(root: mjcf.RootElement, i: int, bud: bool = False) -> None:
+    """Add flower ``i`` as three mocap bodies at their compile-time (largest) size.
+
+    A ``bud`` is the same shape in green: a flower not in bloom, an obstacle but no target.
+    """
     flower = dict(contype=_FLOWER_CONTYPE, conaffinity=_FLOWER_CONAFFINITY, group=FLOWER_GEOM_GROUP)
+    petal, disc = ("bud_petal", "bud_disc") if bud else ("petal", "disc")
     wb = root.worldbody
     base = wb.add("body", name=f"flower{i}_base", mocap=True, pos=(0, 0, -10 - i))
     base.add("geom", name=f"flower{i}_pedestal", type="box", size=PEDESTAL_HALF_SIZE,
@@ -135,12 +143,12 @@ def _add_flower(root: mjcf.RootElement, i: int) -> None:
              size=(0.5 * HEAD_RADIUS_MAX, SEPAL_HALF_THICKNESS), pos=(0, 0, SEPAL_CENTER), material="sepal",
              **flower)
     head.add("geom", name=f"flower{i}_disc", type="cylinder",
-             size=(DISC_FRACTION * HEAD_RADIUS_MAX, DISC_FRONT), pos=(0, 0, 0.0), material="disc", **flower)
+             size=(DISC_FRACTION * HEAD_RADIUS_MAX, DISC_FRONT), pos=(0, 0, 0.0), material=disc, **flower)
     for k in range(NUM_PETALS):
         angle = 2 * np.pi * k / NUM_PETALS
         head.add("geom", name=f"flower{i}_petal{k}", type="ellipsoid",
                  size=_petal_size(HEAD_RADIUS_MAX), pos=_petal_pos(HEAD_RADIUS_MAX, angle),
-                 euler=(0, 0, angle), material="petal", **flower)
+                 euler=(0, 0, angle), material=petal, **flower)
     head.add("site", name=f"flower{i}_pollination", pos=(0, 0, DISC_FRONT), size=(0.005,), group=4)
 
 
@@ -184,9 +192,10 @@ class FlowerHandles:
         n = pose.normal
         center = np.asarray(pose.disc_center, dtype=float)
         stem_xy = center[:2] - STEM_TOP_BEHIND_DISC * n[:2]
-        half = 0.5 * (center[2] - BASE_TOP)
-        d.mocap_pos[ids["base"]] = (stem_xy[0], stem_xy[1], 0.0)
-        d.mocap_pos[ids["stem"]] = (stem_xy[0], stem_xy[1], BASE_TOP + half)
+        base = float(pose.base_z)
+        half = 0.5 * (center[2] - base - BASE_TOP)
+        d.mocap_pos[ids["base"]] = (stem_xy[0], stem_xy[1], base)
+        d.mocap_pos[ids["stem"]] = (stem_xy[0], stem_xy[1], base + BASE_TOP + half)
         d.mocap_pos[ids["head"]] = center
         # Head frame: local z = facing normal, local x = world up.
         up = np.array([0.0, 0.0, 1.0])
@@ -201,6 +210,26 @@ class FlowerHandles:
         sizes, positions = petal_layout(r)
         m.geom_size[self.petals] = sizes
         m.geom_pos[self.petals] = positions
+
+
+def _add_benches(root: mjcf.RootElement) -> None:
+    """The mission farm's benches (:mod:`skygrip_env.farm_layout`) as mocap bodies, and the home pad.
+
+    Bench geoms are room geoms (touching one is a crash); ``bench{b}`` bodies move out
+    of the room for ``layout="random"``. The pad is drawn only (no collision).
+    """
+    from skygrip_env import farm_layout as farm
+
+    room = dict(contype=2, conaffinity=1, group=0)
+    for b, cy in enumerate(farm.BENCH_CENTERS_Y):
+        body = root.worldbody.add("body", name=f"bench{b}", mocap=True, pos=(0, cy, 0))
+        for name, (half, cz), material in (("lower", farm.LOWER_TIER, "bench"),
+                                           ("upper", farm.UPPER_TIER, "bench_top")):
+            body.add("geom", name=f"bench{b}_{name}", type="box", size=half, pos=(0, 0, cz),
+                     material=material, **room)
+    pad = farm.HOME_PAD
+    root.worldbody.add("geom", name="home_pad", type="cylinder", size=(farm.HOME_PAD_RADIUS, 0.003),
+                       pos=(pad[0], pad[1], 0.003), material="pad", contype=0, conaffinity=0, group=0)
 
 
 def _look_at_xyaxes(eye: np.ndarray, target: np.ndarray) -> tuple[float, ...]:
@@ -222,7 +251,9 @@ def build_mjcf(options: SceneOptions = SceneOptions()) -> mjcf.RootElement:
     root.visual.get_children("global").offwidth = options.offscreen_width
     root.visual.get_children("global").offheight = options.offscreen_height
     for i in range(options.num_flowers):
-        _add_flower(root, i)
+        _add_flower(root, i, bud=i >= options.num_flowers - options.buds)
+    if options.benches:
+        _add_benches(root)
     robot = mjcf.from_path(_asset_path("quadrotor.xml"))
     _apply_robot_spec(robot)
     chase = robot.find("camera", "chase")

@@ -32,8 +32,9 @@ class SceneControl:
 
         The task's target is not moved with it. Call between steps.
         """
-        if not 0 <= index < self.num_flowers:
-            raise ConfigError(f"index={index!r} is out of range; allowed: 0..{self.num_flowers - 1}")
+        count = self._scene_flowers()
+        if not 0 <= index < count:
+            raise ConfigError(f"index={index!r} is out of range; allowed: 0..{count - 1}")
         check_range("head_radius", pose.head_radius, scene.HEAD_RADIUS_MIN, scene.HEAD_RADIUS_MAX)
         check_range("disc_center z", pose.disc_center[2], scene.BASE_TOP + scene.HEAD_RADIUS_MAX,
                     scene.HEAD_HEIGHT_MAX)

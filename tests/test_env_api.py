@@ -14,10 +14,12 @@ import pytest
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
-from skygrip_env import ENV_IDS, robot_spec, state_layout
+from skygrip_env import ENV_IDS, TASK_IDS, robot_spec, state_layout, supported_obs_modes
 from skygrip_env import OBS_MODES as ENV_OBS_MODES
 
 OBS_MODES = ("state", "rgbd", "goal")
+#: Every (env id, obs mode) pair an env supports (a mission has no "goal" mode).
+ENV_OBS = [(env_id, mode) for env_id in ENV_IDS for mode in supported_obs_modes(env_id)]
 INFO_KEYS = ("is_success", "ee_error", "ee_pos", "target_pos", "uav_pos", "uav_quat",
              "flower_contact", "termination_reason")
 DENSE_TERMS = {"reward_distance", "reward_precision", "reward_fine", "reward_action_rate", "reward_tilt",
@@ -76,15 +78,13 @@ def test_obs_modes_are_the_documented_ones():
 
 
 # --------------------------------------------------------------------------- checkers
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_gymnasium_env_checker_passes_without_warnings(env_id, obs_mode, make_env):
     env = make_env(env_id, obs_mode=obs_mode)
     assert _warnings_of(gym_check_env, env.unwrapped) == []
 
 
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_sb3_env_checker_passes(env_id, obs_mode, make_env):
     env = make_env(env_id, obs_mode=obs_mode)
     messages = _warnings_of(sb3_check_env, env.unwrapped)
@@ -96,14 +96,13 @@ def test_sb3_env_checker_passes(env_id, obs_mode, make_env):
 @pytest.mark.parametrize("env_id", ENV_IDS)
 def test_compute_reward_only_in_goal_mode(env_id, make_env):
     # SB3 takes any env with compute_reward for a goal env and then demands a Dict observation.
-    for obs_mode in OBS_MODES:
+    for obs_mode in supported_obs_modes(env_id):
         env = make_env(env_id, obs_mode=obs_mode)
         assert hasattr(env.unwrapped, "compute_reward") == (obs_mode == "goal")
 
 
 # --------------------------------------------------------------------------- determinism
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_same_seed_same_actions_same_trajectory(env_id, obs_mode, make_env):
     actions = _near_hover_actions(seed=7, n=12)
     env_a, env_b = make_env(env_id, obs_mode=obs_mode), make_env(env_id, obs_mode=obs_mode)
@@ -123,8 +122,7 @@ def test_different_seeds_give_different_starts(env_id, make_env):
             assert not np.array_equal(starts[i], starts[j]), f"seeds {i} and {j}"
 
 
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_observations_never_share_memory(env_id, obs_mode, make_env):
     env = make_env(env_id, obs_mode=obs_mode)
     obs, info = env.reset(seed=0)
@@ -139,8 +137,7 @@ def test_observations_never_share_memory(env_id, obs_mode, make_env):
         assert not (terminated or truncated)
 
 
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_no_observation_entry_that_should_move_stays_constant(env_id, obs_mode, make_env):
     env = make_env(env_id, obs_mode=obs_mode)
     obs, _ = env.reset(seed=0)
@@ -180,8 +177,7 @@ def _check_info(info: dict, where: str) -> None:
     assert info["ee_error"] == pytest.approx(error, abs=1e-12), where
 
 
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_info_carries_every_documented_key(env_id, obs_mode, make_env):
     env = make_env(env_id, obs_mode=obs_mode)
     _, info = env.reset(seed=0)
@@ -196,7 +192,7 @@ def test_info_carries_every_documented_key(env_id, obs_mode, make_env):
 
 
 @pytest.mark.parametrize("reward_type", ["dense", "sparse"])
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)  # the mission: tests/test_mission.py
 def test_reward_terms_sum_to_reward(env_id, reward_type, make_env, place_vehicle, clear_spot):
     env = make_env(env_id, reward_type=reward_type)
     env.reset(seed=0)
@@ -219,7 +215,7 @@ def test_reward_terms_sum_to_reward(env_id, reward_type, make_env, place_vehicle
         assert info["reward_failure"] == -10.0
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)  # the mission: tests/test_mission.py
 def test_dense_reward_terms_follow_the_documented_formulas(env_id, make_env, place_vehicle):
     env = make_env(env_id, wind_speed=0.0, gust_std=0.0)
     obs, _ = env.reset(seed=0)
@@ -246,7 +242,7 @@ def quat_z_of(q) -> float:
 
 
 @pytest.mark.parametrize("reward_type", ["dense", "sparse"])
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)
 def test_compute_reward_reproduces_step_reward(env_id, reward_type, make_env):
     env = make_env(env_id, obs_mode="goal", reward_type=reward_type)
     obs, _ = env.reset(seed=0)
@@ -280,7 +276,7 @@ def test_zero_hold_time_never_succeeds_off_target(make_env, hover_action):
     assert not info["success_held"] and not terminated and info["termination_reason"] is None
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)  # the mission: tests/test_mission.py
 def test_success_terminates_after_hold(env_id, make_env, place_vehicle, hover_action):
     env = make_env(env_id, hold_time=0.0, success_threshold=0.05, wind_speed=0.0, gust_std=0.0)
     _, info = env.reset(seed=0)
@@ -325,8 +321,7 @@ def test_async_vector_env(obs_mode):
         envs.close()
 
 
-@pytest.mark.parametrize("obs_mode", OBS_MODES)
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize(("env_id", "obs_mode"), ENV_OBS)
 def test_pickle_round_trip(env_id, obs_mode, make_env, hover_action):
     env = make_env(env_id, obs_mode=obs_mode, wind_speed=1.0)
     env.reset(seed=0)
@@ -364,7 +359,10 @@ def test_docstring_has_gymnasium_v5_sections(env_id):
                   "Episode end", "Arguments", "Version history"):
         _section(doc, title)
     steps = gym.spec(env_id).max_episode_steps
-    assert f"``max_episode_steps`` = {steps}" in doc
+    if steps is None:  # the mission truncates itself; its docstring says when
+        assert "Truncated by the env itself" in doc
+    else:
+        assert f"``max_episode_steps`` = {steps}" in doc
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -381,7 +379,7 @@ def test_docstring_argument_table_matches_signature(env_id):
         assert ast.literal_eval(rows[name]) == default, name
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)  # the mission: tests/test_mission.py
 def test_docstring_observation_table_matches_space(env_id, make_env):
     doc = _env_class(env_id).__doc__
     space = make_env(env_id).observation_space

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from skygrip_env import ENV_IDS, facing_yaw, standoff_uav_pos
+from skygrip_env import ENV_IDS, TASK_IDS, facing_yaw, standoff_uav_pos
 from skygrip_env import robot_spec as spec
 
 CALM = {"wind_speed": 0.0, "gust_std": 0.0}
@@ -201,7 +201,7 @@ def _face_flower_point(env, place_vehicle, point, normal) -> None:
     place_vehicle(env, standoff_uav_pos(point, yaw), yaw_quat(yaw))
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)  # the mission: tests/test_mission.py
 def test_end_effector_in_flower_head_is_flower_contact(env_id, make_env, place_vehicle, hover_action):
     env = make_env(env_id)
     _, info = env.reset(seed=3)

@@ -46,7 +46,7 @@ def _assert_succeeded(info, context=()):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", skygrip_env.ENV_IDS)
+@pytest.mark.parametrize("env_id", skygrip_env.TASK_IDS)  # the mission expert: tests/test_mission.py
 @pytest.mark.parametrize("seed", [0, 1])
 def test_expert_succeeds_without_contact(env_id, seed):
     info, agent, states = _run(env_id, seed)

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from skygrip_env import ENV_IDS, FlowerPose
+from skygrip_env import ENV_IDS, TASK_IDS, FlowerPose
 
 CALM = {"wind_speed": 0.0, "gust_std": 0.0}  # no per-episode wind: the physics is the same
 SEEDS = (0, 1)
@@ -97,7 +97,7 @@ def test_state_mode_control_sees_the_target(env_id, make_env, place_vehicle, cle
         assert np.isclose(obs[:, None], rel[None, :], rtol=0.0, atol=1e-5).any(axis=0).all()
 
 
-@pytest.mark.parametrize("env_id", ENV_IDS)
+@pytest.mark.parametrize("env_id", TASK_IDS)  # the mission: tests/test_mission.py
 def test_moving_the_flower_leaves_the_rgbd_state_unchanged(env_id, make_env, place_vehicle, clear_spot,
                                                            hover_action):
     """Within one episode: moving only the flower's bodies and the target changes the image, not the state."""
