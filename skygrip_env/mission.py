@@ -115,7 +115,7 @@ class PollinateEnv(SkyGripEnv):
     |-----------------|---------|--------------------|-------------|
     | layout          | "farm"  | "farm", "random"   | benches and aisles, or free-standing flowers |
     | num_flowers     | 4       | 1-8                | target flowers |
-    | num_distractors | 2       | 0-8                | closed buds (obstacles, no targets); farm: <= 28 in all |
+    | num_distractors | 2       | 0-8                | closed buds (obstacles, no targets) |
     | time_per_flower | 20.0    | 5-120 s            | episode time limit = 20 s + this * num_flowers |
     | obs_mode        | "state" | "state", "rgbd"    | observation type ("goal" does not apply) |
 
@@ -135,9 +135,6 @@ class PollinateEnv(SkyGripEnv):
         self.layout = check_choice("layout", layout, LAYOUTS)
         targets = check_int("num_flowers", num_flowers, 1, MAX_MISSION_FLOWERS)
         distractors = check_int("num_distractors", num_distractors, 0, MAX_DISTRACTORS)
-        if layout == "farm" and targets + distractors > len(farm.slots()):
-            raise ConfigError(f"num_flowers + num_distractors = {targets + distractors} exceeds the farm's "
-                              f"{len(farm.slots())} slots")
         self.time_per_flower = float(check_range("time_per_flower", time_per_flower, 5.0, 120.0))
         if obs_mode == "goal":
             raise ConfigError('obs_mode="goal" does not apply to SkyGrip-Pollinate-v0 (one goal per episode); '
