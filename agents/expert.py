@@ -28,6 +28,7 @@ import dataclasses
 import numpy as np
 
 from skygrip_agents.arm import ArmController
+from skygrip_agents.delay import CommandDelay
 from skygrip_agents.fsm import MissionFSM, Mode
 from skygrip_agents.guidance import Guidance, Target
 from skygrip_agents.mppi import MPPI
@@ -76,6 +77,7 @@ class ExpertAgent:
             mppi_settings = dataclasses.replace(mppi_settings, timestep=self.control_dt)
         self._mppi = MPPI(mppi_settings)
         self._observer = DisturbanceObserver(self.control_dt, s.disturbance_gain, s.max_disturbance)
+        self._delay = CommandDelay(self.control_dt, s.max_delay)
         self._fsm = MissionFSM(s.fsm)
         self._guidance = Guidance(s, self.control_dt)
         self._arm = ArmController(s.arm_integral_gain, self.control_dt)
@@ -103,6 +105,7 @@ class ExpertAgent:
         self._mppi.reset(seed)
         self._mppi.external_force = np.zeros(3)  # no disturbance estimate carries over
         self._observer.reset()
+        self._delay.reset()
         self._fsm.reset()
         self._guidance.reset()
         self._arm.reset()
@@ -158,12 +161,10 @@ class ExpertAgent:
         self._set_barrier(mode, p, arm_q)
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
         ref_pos, ref_vel = self._guidance.reference(mode, p, goal_pos)
-        if self._steps % self.settings.solve_every == 0:
-            u = self._mppi.command(x, ref_pos, goal_yaw, ref_vel)
-        else:
-            u = self._mppi.feedback_command(x)
-        q_des = self._arm.command(mode, self._target, p, quat, arm_q)
-        self._observer.record(x, u)
+        plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
+        u = self._uav_command(x, plan_from, ref_pos, goal_yaw, ref_vel)
+        # The arm's setpoint, too, lands `delay` steps late: aim it from the pose the body will have.
+        q_des = self._arm.command(mode, self._target, plan_from[0:3], plan_from[6:10], arm_q)
         self._t += self.control_dt
         self._steps += 1
         action = np.concatenate([u, q_des / _ARM_SCALE])
@@ -177,11 +178,8 @@ class ExpertAgent:
         """
         x = self._observe_motion(self._state_of(obs))
         self._mppi.clear_barrier()
-        if self._steps % self.settings.solve_every == 0:
-            u = self._mppi.command(x, np.asarray(ref_pos, float), float(yaw), np.asarray(ref_vel, float))
-        else:
-            u = self._mppi.feedback_command(x)
-        self._observer.record(x, u)
+        plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
+        u = self._uav_command(x, plan_from, np.asarray(ref_pos, float), float(yaw), np.asarray(ref_vel, float))
         self._t += self.control_dt
         self._steps += 1
         action = np.concatenate([u, np.zeros(2)])
@@ -203,14 +201,30 @@ class ExpertAgent:
         return bool(self._fsm.state.completed)
 
     def _observe_motion(self, state: np.ndarray) -> np.ndarray:
-        """MPPI's model state from the observation, with the disturbance estimate updated."""
+        """MPPI's model state from the observation, with the disturbance and delay estimates updated."""
         layout = self._layout
         p, quat = state[layout.uav_pos], state[layout.uav_quat]
         v, w = state[layout.uav_vel], state[layout.uav_rate]
         x = np.concatenate([p, v, quat, w])  # MPPI's model state (quad_model's order)
+        thrust = self._observer.thrust  # during the last step (before this update advances it)
         self._mppi.external_force = self._observer.update(x)
+        self._delay.update(x, thrust, self._mppi.external_force)
         self._guidance.observe_disturbance(self._mppi.external_force)
         return x
+
+    def _uav_command(self, x: np.ndarray, plan_from: np.ndarray, ref_pos: np.ndarray, yaw: float,
+                     ref_vel: np.ndarray) -> np.ndarray:
+        """MPPI's rates command planned from ``plan_from``: the measured state ``x``, or where the
+        commands in flight will take the vehicle once a command delay has been estimated
+        (:meth:`~skygrip_agents.delay.CommandDelay.predict`)."""
+        if self._steps % self.settings.solve_every == 0:
+            u = self._mppi.command(plan_from, ref_pos, yaw, ref_vel)
+        else:
+            u = self._mppi.feedback_command(plan_from)
+        self._delay.record(u)
+        applied = self._delay.applied()  # what acts during this step: sent `delay` steps ago
+        self._observer.record(x, u if applied is None else applied)
+        return u
 
     def applied(self, action: np.ndarray) -> None:
         """The action the env actually got after the last :meth:`act`, when another policy flew
@@ -219,7 +233,9 @@ class ExpertAgent:
         action = np.asarray(action, dtype=float)
         if action.shape != (6,):
             raise ConfigError(f"applied: action of shape {action.shape}, expected (6,)")
-        self._observer.replace_command(action[:4])
+        self._delay.replace_last(action[:4])
+        applied = self._delay.applied()
+        self._observer.replace_command(action[:4] if applied is None else applied)
         self._mppi.applied(action[:4])
 
     # ------------------------------------------------------------------ parts

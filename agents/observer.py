@@ -53,6 +53,11 @@ class DisturbanceObserver:
         self._last_u: np.ndarray | None = None
 
     @property
+    def thrust(self) -> float:
+        """Collective thrust estimate (N) during the last step (the motor lag on the commands shown)."""
+        return float(self._thrust)
+
+    @property
     def force(self) -> np.ndarray:
         """External force estimate (3,), N, world frame."""
         return self._force.copy()

@@ -76,6 +76,9 @@ class ExpertSettings:
     # lower the contacts in wind on development seeds; the barriers do).
     gust_backoff: float = 0.0  # m/N
     max_backoff: float = 0.04  # m
+    # Largest command delay (agent steps) the expert estimates and predicts over
+    # (skygrip_agents.delay); 0: assume none.
+    max_delay: int = 6
     # Detector for obs_mode="rgbd" (a key of perception.DETECTOR_KINDS). Checked in every
     # obs mode, so a typo fails at once rather than on the first camera run.
     perception: str = "classical"
@@ -106,6 +109,7 @@ class ExpertSettings:
         check_range("barrier_wind[1]", self.barrier_wind[1], self.barrier_wind[0], 20.0)
         check_range("gust_backoff", self.gust_backoff, 0.0, 1.0)
         check_range("max_backoff", self.max_backoff, 0.0, 0.04)
+        check_int("max_delay", self.max_delay, 0, 20)
         check_choice("perception", self.perception, DETECTOR_KINDS)
 
 
