@@ -31,7 +31,7 @@ from skygrip_agents.expert import ExpertAgent
 from skygrip_agents.guidance import Standoff, Target
 from skygrip_agents.route import LAYOUTS, RouteFollower, plan_route, route_length
 from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import ConfigError, check_choice, check_int, check_range, state_layout
+from skygrip_env import ConfigError, check_choice, check_int, check_range, state_layout, yaw_of_quat
 from skygrip_env import farm_layout as farm
 
 __all__ = ["MissionExpert", "MissionPhase", "MissionSettings"]
@@ -67,6 +67,11 @@ class MissionSettings:
     merge_distance: float = 0.4
     min_hits: int = 8  # sightings before a flower enters the map
     min_confidence: float = 0.5  # track confidence before a flower enters the map
+    # rad/s: the heading reference turns at most this fast (MPPI's heading cost is flat near a
+    # half turn, so a 180 deg step in the goal heading turned the UAV only slowly)
+    yaw_rate: float = 1.0
+    # rad: a route ends (and the flower is handed over) only with the heading this close
+    yaw_tol: float = math.radians(10.0)
     # A flower faces an aisle (farm: +-25 deg about +-y) or the room (random: level):
     # a sighting whose normal is further off than this is a ghost.
     max_normal_error: float = math.radians(45.0)  # rad
@@ -81,6 +86,8 @@ class MissionSettings:
         check_range("flower_timeout", self.flower_timeout, 1.0, 600.0)
         check_range("merge_distance", self.merge_distance, 0.01, 2.0)
         check_int("min_hits", self.min_hits, 1, 1000)
+        check_range("yaw_rate", self.yaw_rate, 0.05, 5.0)
+        check_range("yaw_tol", self.yaw_tol, 0.001, math.pi)
         check_range("min_confidence", self.min_confidence, 0.0, 1.0)
         check_range("max_normal_error", self.max_normal_error, 0.0, math.pi)
         check_range("max_slot_error", self.max_slot_error, 0.0, 10.0)
@@ -157,6 +164,8 @@ class MissionExpert:
         self._sweeping = False
         self._swept: float | None = None
         self._hold_point: np.ndarray | None = None
+        self._yaw_ref: float | None = None  # rad, the rate-limited heading reference
+        self._yaw = 0.0
         self._patrol = _patrol(self.mission.scan_altitude) if self.obs_mode == "rgbd" else []
         self.log: list[tuple[float, str, int | None]] = []  # (t, phase, flower index)
 
@@ -185,6 +194,9 @@ class MissionExpert:
     def act(self, obs) -> np.ndarray:
         state = np.asarray(obs["state"] if isinstance(obs, dict) else obs, dtype=float)
         p = state[self._layout.uav_pos]
+        self._yaw = yaw_of_quat(state[self._layout.uav_quat])
+        if self._yaw_ref is None:
+            self._yaw_ref = self._yaw
         self._update_map(obs, state)
         action = self._step(obs, state, p)
         self._t += self.control_dt
@@ -247,9 +259,9 @@ class MissionExpert:
         if self._route is None or (self.phase is MissionPhase.SCAN and any(not f.done for f in self.flowers)):
             self._choose(p)  # at the start, or a flower turned up while patrolling
         if self.phase is MissionPhase.FINISHED:
-            return self.expert.fly(obs, self._hold_point, np.zeros(3), self._route_yaw)
+            return self.expert.fly(obs, self._hold_point, np.zeros(3), self._heading())
         ref, vel = self._route.reference(p)
-        if self._route.finished and np.linalg.norm(ref - p) < 0.15:
+        if self._route.finished and np.linalg.norm(ref - p) < 0.15 and self._heading_error() < self.mission.yaw_tol:
             if self.phase is MissionPhase.TRANSIT and self._current is not None:
                 self._begin_pollinating()
                 flower = self.flowers[self._current]
@@ -259,9 +271,19 @@ class MissionExpert:
             else:
                 self._advance_patrol(p)
             if self.phase is MissionPhase.FINISHED:
-                return self.expert.fly(obs, self._hold_point, np.zeros(3), self._route_yaw)
+                return self.expert.fly(obs, self._hold_point, np.zeros(3), self._heading())
             ref, vel = self._route.reference(p)
-        return self.expert.fly(obs, ref, vel, self._route_yaw)
+        return self.expert.fly(obs, ref, vel, self._heading())
+
+    def _heading(self) -> float:
+        """The heading reference: toward the route's heading at ``yaw_rate`` at most (rad)."""
+        step = _wrap(self._route_yaw - self._yaw_ref)
+        limit = self.mission.yaw_rate * self.control_dt
+        self._yaw_ref = _wrap(self._yaw_ref + min(max(step, -limit), limit))
+        return self._yaw_ref
+
+    def _heading_error(self) -> float:
+        return abs(_wrap(self._route_yaw - self._yaw))
 
     def _one_flower_obs(self, obs, state: np.ndarray, flower: KnownFlower):
         if self.obs_mode == "rgbd":
@@ -285,6 +307,7 @@ class MissionExpert:
         """Back straight out along the flower's normal, then choose what comes next."""
         out = Standoff.of(self._target(flower)).out(self.expert.settings.approach_offset)
         self._current = None
+        self._yaw_ref = self._yaw  # the one-flower expert had the heading
         self._route = RouteFollower(p, [out], self.mission.cruise_speed * 0.5, self.control_dt)
         self._route_yaw = Standoff.of(self._target(flower)).yaw
         self.phase = MissionPhase.TRANSIT
@@ -378,6 +401,11 @@ def _patrol(altitude: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
         (2.25, -math.pi / 2, x1, x0),   # north outer aisle, facing bench 1's outer side (-y)
     ]
     return [(np.array([a, y, altitude]), np.array([b, y, altitude]), yaw) for y, yaw, a, b in legs]
+
+
+def _wrap(angle: float) -> float:
+    """``angle`` (rad) wrapped into [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _unit(v) -> np.ndarray:
