@@ -158,9 +158,10 @@ def test_tqc_without_sb3_contrib_is_a_clear_error(tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("env_id", [HOVER, "SkyGrip-Align-v0"])
-def test_shipped_rl_policy_succeeds(env_id):
-    """The shipped ``pretrained:rl`` holds the target on >= 9 of 10 seeds (2000..2009), no contact."""
+@pytest.mark.parametrize(("env_id", "needed"), [(HOVER, 9), ("SkyGrip-Align-v0", 9), ("SkyGrip-Approach-v0", 7)])
+def test_shipped_rl_policy_succeeds(env_id, needed):
+    """The shipped ``pretrained:rl`` holds the target on >= ``needed`` of 10 seeds (2000..2009), no
+    contact (Approach's policy: 88% on the report seeds, 8 of these 10 when shipped)."""
     shipped = pretrained.available()[env_id]
     if not shipped:
         pytest.fail(f"no policy is shipped for {env_id}: add {pretrained.POLICIES}/{env_id}/<algo>/ "
@@ -171,7 +172,7 @@ def test_shipped_rl_policy_succeeds(env_id):
                     f"(shipped: {', '.join(shipped)})")
     run = evaluate(env_id, "pretrained:rl", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
-    assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:rl failed on seeds {failed}"
+    assert len(HOVER_SEEDS) - len(failed) >= needed, f"pretrained:rl failed on seeds {failed}"
     assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
 
 

@@ -6,5 +6,7 @@
 #
 SkyGrip-Align-v0:
   rl: ppo
+SkyGrip-Approach-v0:
+  rl: ppo
 SkyGrip-Hover-v0:
   rl: ppo
