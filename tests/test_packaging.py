@@ -105,7 +105,10 @@ def test_gym_make_in_process_after_import():
             try:
                 obs, _ = env.reset(seed=0)
                 assert env.observation_space.contains(obs)
-                assert env.spec.max_episode_steps > 0
+                if env_id in skygrip_env.MISSION_IDS:  # the mission truncates itself
+                    assert env.spec.max_episode_steps is None and env.unwrapped._max_steps > 0
+                else:
+                    assert env.spec.max_episode_steps > 0
             finally:
                 env.close()
 
