@@ -177,10 +177,10 @@ def test_shipped_rl_policy_succeeds(env_id, needed):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["bc", "dagger"])
-def test_shipped_imitation_policy_succeeds(name):
-    """Shipped ``pretrained:bc|dagger`` (Align): >= 9 of 10 seeds (2000..2009) succeed, no contact."""
-    env_id = "SkyGrip-Align-v0"
+@pytest.mark.parametrize(("env_id", "name"), [("SkyGrip-Align-v0", "bc"), ("SkyGrip-Align-v0", "dagger"),
+                                              (HOVER, "dagger")])
+def test_shipped_imitation_policy_succeeds(env_id, name):
+    """Shipped ``pretrained:bc|dagger``: >= 9 of 10 seeds (2000..2009) succeed, no contact."""
     assert name in pretrained.available()[env_id], f"no {name} policy is shipped for {env_id}"
     run = evaluate(env_id, f"pretrained:{name}", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0], workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
