@@ -226,7 +226,8 @@ def make_agent(name: str, env: gym.Env, perception: str = "classical"):
             from skygrip_agents.mission import MissionExpert
             from skygrip_agents.settings import settings_for_env
 
-            settings = settings_for_env("SkyGrip-Approach-v0", standoff=unwrapped.standoff, perception=perception)
+            settings = settings_for_env("SkyGrip-Approach-v0", standoff=unwrapped.standoff,
+                                        perception=perception)
             return MissionExpert.for_env(env, settings=settings)
         return ExpertAgent.for_env(env.spec.id if env.spec else "", unwrapped.obs_mode, unwrapped.action_mode,
                                    control_dt=unwrapped.control_dt, image_size=unwrapped.image_size,

@@ -152,8 +152,7 @@ class ExpertAgent:
         """
         layout = self._layout
         state = self._state_of(obs)
-        p, quat = state[layout.uav_pos], state[layout.uav_quat]
-        v, w = state[layout.uav_vel], state[layout.uav_rate]
+        p, quat, v = state[layout.uav_pos], state[layout.uav_quat], state[layout.uav_vel]
         arm_q, ee = state[layout.arm_q], state[layout.ee_pos]
         x = self._observe_motion(state)
         self._target = self._observe_target(obs, state) if target is None else target
@@ -179,7 +178,8 @@ class ExpertAgent:
         x = self._observe_motion(self._state_of(obs))
         self._mppi.clear_barrier()
         plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
-        u = self._uav_command(x, plan_from, np.asarray(ref_pos, float), float(yaw), np.asarray(ref_vel, float))
+        ref_pos, ref_vel = np.asarray(ref_pos, float), np.asarray(ref_vel, float)
+        u = self._uav_command(x, plan_from, ref_pos, float(yaw), ref_vel)
         self._t += self.control_dt
         self._steps += 1
         action = np.concatenate([u, np.zeros(2)])

@@ -261,7 +261,8 @@ class MissionExpert:
         if self.phase is MissionPhase.FINISHED:
             return self.expert.fly(obs, self._hold_point, np.zeros(3), self._heading())
         ref, vel = self._route.reference(p)
-        if self._route.finished and np.linalg.norm(ref - p) < 0.15 and self._heading_error() < self.mission.yaw_tol:
+        arrived = self._route.finished and np.linalg.norm(ref - p) < 0.15
+        if arrived and self._heading_error() < self.mission.yaw_tol:
             if self.phase is MissionPhase.TRANSIT and self._current is not None:
                 self._begin_pollinating()
                 flower = self.flowers[self._current]

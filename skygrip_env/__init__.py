@@ -80,7 +80,8 @@ def __dir__() -> list[str]:
 __version__ = "0.1.0"
 __all__ = [
     # ids and envs
-    "ENV_IDS", "TASK_IDS", "MISSION_IDS", "register_envs", "supported_obs_modes", "SkyGripEnv", "HoverEnv", "ApproachEnv",
+    "ENV_IDS", "TASK_IDS", "MISSION_IDS", "register_envs", "supported_obs_modes", "SkyGripEnv", "HoverEnv",
+    "ApproachEnv",
     "AlignEnv", "PollinateEnv",
     "OBS_MODES", "ACTION_MODES", "HOVER_TARGET", "HOVER_NORMAL",
     # errors and the validators every part uses

@@ -137,8 +137,8 @@ class PollinateEnv(SkyGripEnv):
         distractors = check_int("num_distractors", num_distractors, 0, MAX_DISTRACTORS)
         self.time_per_flower = float(check_range("time_per_flower", time_per_flower, 5.0, 120.0))
         if obs_mode == "goal":
-            raise ConfigError('obs_mode="goal" does not apply to SkyGrip-Pollinate-v0 (one goal per episode); '
-                              'use "state" or "rgbd"')
+            raise ConfigError('obs_mode="goal" does not apply to SkyGrip-Pollinate-v0 (one goal per '
+                              'episode); use "state" or "rgbd"')
         self._targets_n, self._distractors_n = int(targets), int(distractors)
         super().__init__(obs_mode=obs_mode, num_flowers=1, **kwargs)
         self.num_flowers = self._targets_n
@@ -150,7 +150,8 @@ class PollinateEnv(SkyGripEnv):
                           time_per_flower=time_per_flower, obs_mode=obs_mode, **kwargs)
         self._max_steps = int(round((MISSION_BASE_TIME + self.time_per_flower * self.num_flowers)
                                     / self.control_dt))
-        self._bench_mocap = [self.model.body(f"bench{b}").mocapid[0] for b in range(len(farm.BENCH_CENTERS_Y))]
+        benches = range(len(farm.BENCH_CENTERS_Y))
+        self._bench_mocap = [self.model.body(f"bench{b}").mocapid[0] for b in benches]
         self._goals = np.zeros((self.num_flowers, 3))
         self._normals = np.zeros((self.num_flowers, 3))
         self._done = np.zeros(self.num_flowers, dtype=bool)
@@ -164,7 +165,8 @@ class PollinateEnv(SkyGripEnv):
         return self._targets_n + self._distractors_n
 
     def _scene_options(self, width: int, height: int) -> scene.SceneOptions:
-        return scene.SceneOptions(self._scene_flowers(), width, height, benches=True, buds=self._distractors_n)
+        return scene.SceneOptions(self._scene_flowers(), width, height, benches=True,
+                                  buds=self._distractors_n)
 
     def _build_spaces(self) -> None:
         super()._build_spaces()
@@ -177,19 +179,22 @@ class PollinateEnv(SkyGripEnv):
     # ------------------------------------------------------------------ episode
     def _sample_episode(self, rng: np.random.Generator) -> EpisodeStart:
         total = self._scene_flowers()
-        flowers = self._farm_flowers(rng, total) if self.layout == "farm" else self._random_flowers(rng, total)
+        sample = self._farm_flowers if self.layout == "farm" else self._random_flowers
+        flowers = sample(rng, total)
         for b, mocap in enumerate(self._bench_mocap):
             at = np.array([0.0, farm.BENCH_CENTERS_Y[b], 0.0]) if self.layout == "farm" else _BENCH_AWAY
             self.data.mocap_pos[mocap] = at
         for i, flower in enumerate(flowers[: self.num_flowers]):
             self._normals[i] = flower.normal
-            self._goals[i] = pollination_point(flower.disc_center, flower.normal) + self.standoff * flower.normal
+            point = pollination_point(flower.disc_center, flower.normal)
+            self._goals[i] = point + self.standoff * flower.normal
         self._done[:] = False
         self._holds[:] = 0.0
         self._order = []
         self._just_done = 0
         pad = farm.HOME_PAD
-        start = np.array([pad[0], pad[1], 0.0]) + np.array([*rng.uniform(-0.1, 0.1, 2), rng.uniform(1.0, 1.3)])
+        offset = np.array([*rng.uniform(-0.1, 0.1, 2), rng.uniform(1.0, 1.3)])
+        start = np.array([pad[0], pad[1], 0.0]) + offset
         self._current = self._nearest_open(start)
         return EpisodeStart(
             flowers=tuple(flowers),
