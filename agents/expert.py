@@ -196,6 +196,11 @@ class ExpertAgent:
         self._target = None
 
     @property
+    def command_delay(self) -> int:
+        """The estimated command delay, agent steps (0 until there is evidence of one)."""
+        return self._delay.delay
+
+    @property
     def completed(self) -> bool:
         """Whether the FSM has reached DONE (held the target) since the last target began."""
         return bool(self._fsm.state.completed)

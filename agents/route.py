@@ -37,7 +37,7 @@ def _entry(point: np.ndarray) -> tuple[np.ndarray, tuple[tuple[float, float], tu
         cx = farm.END_CORRIDORS_X[0] if x < 0 else farm.END_CORRIDORS_X[1]
         lanes = farm.AISLE_LANES_Y
         y = min(max(y, lanes[0]), lanes[-1])
-        k = max(i for i in range(len(lanes) - 1) if lanes[i] <= y) if y < lanes[-1] else len(lanes) - 2
+        k = min(int(np.searchsorted(lanes, y, side="right")) - 1, len(lanes) - 2)  # lanes[k] <= y
         return np.array([cx, y]), ((cx, lanes[k]), (cx, lanes[k + 1]))
     lane = farm.lane_of(y)
     cx0, cx1 = farm.END_CORRIDORS_X

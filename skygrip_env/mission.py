@@ -282,10 +282,10 @@ class PollinateEnv(SkyGripEnv):
     def _episode_limit(self) -> int | None:
         return self._max_steps
 
-    def _get_info(self, flower_contact: bool, reason: str | None) -> dict[str, Any]:
-        info = super()._get_info(flower_contact, reason)
-        self._mission_info(info)
-        return info
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        obs, info = super().reset(seed=seed, options=options)
+        self._mission_info(info)  # step() adds them in _advance_success, after the flowers' update
+        return obs, info
 
     def _mission_info(self, info: dict[str, Any]) -> None:
         info["flower_done"] = self._done.copy()

@@ -34,6 +34,7 @@ import numpy as np
 if TYPE_CHECKING:  # dm_control is imported where a model is built, not with the figures
     from dm_control import mjcf
 
+from skygrip_env import farm_layout as farm
 from skygrip_env import robot_spec as spec
 
 ROBOT_GEOM_GROUP = 1
@@ -218,8 +219,6 @@ def _add_benches(root: mjcf.RootElement) -> None:
     Bench geoms are room geoms (touching one is a crash); ``bench{b}`` bodies move out
     of the room for ``layout="random"``. The pad is drawn only (no collision).
     """
-    from skygrip_env import farm_layout as farm
-
     room = dict(contype=2, conaffinity=1, group=0)
     for b, cy in enumerate(farm.BENCH_CENTERS_Y):
         body = root.worldbody.add("body", name=f"bench{b}", mocap=True, pos=(0, cy, 0))

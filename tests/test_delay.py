@@ -66,5 +66,5 @@ def test_expert_estimates_the_env_latency(latency, expected):
         obs, _, terminated, truncated, _ = env.step(agent.act(obs))
         if terminated or truncated:
             break
-    assert agent._delay.delay == expected
+    assert agent.command_delay == expected
     env.close()

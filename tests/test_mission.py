@@ -22,8 +22,9 @@ CALM = {"wind_speed": 0.0, "gust_std": 0.0}
 
 def _hover_at_target(env, place_vehicle, index: int) -> None:
     """Teleport the UAV to the standoff that puts the end-effector on target ``index``."""
-    raw = env.unwrapped
-    target, normal = raw._goals[index], raw._normals[index]
+    pose = env.unwrapped.flowers[index]
+    normal = pose.normal
+    target = skygrip_env.pollination_point(pose.disc_center, normal) + env.unwrapped.standoff * normal
     yaw = facing_yaw(normal)
     place_vehicle(env, standoff_uav_pos(target, yaw), yaw_quat(yaw))
 
@@ -64,16 +65,15 @@ def test_pollinating_each_flower_then_the_mission(make_env, place_vehicle, hover
     raw = env.unwrapped
     first = 1
     _hover_at_target(env, place_vehicle, first)
-    rewards = []
     for _ in range(20):
         obs, reward, terminated, _, info = env.step(hover_action)
-        rewards.append(info)
         if info["flowers_done"]:
             break
     assert info["flower_done"].tolist() == [False, True] and info["pollinated_order"] == [first]
     assert info["reward_pollination"] == 5.0 and not info["is_success"] and not terminated
     assert obs[32 + 8 * first + 6] == 1.0  # the slot's done flag
-    np.testing.assert_allclose(info["target_pos"], raw._goals[0])  # the current target moved on
+    # The current target moved on to the other flower.
+    np.testing.assert_allclose(info["target_pos"], info["flower_targets"][0])
     _, _, _, _, info = env.step(hover_action)
     assert info["reward_progress"] == pytest.approx(2.0) and info["reward_pollination"] == 0.0
     # The second flower ends the mission with success.
@@ -84,7 +84,7 @@ def test_pollinating_each_flower_then_the_mission(make_env, place_vehicle, hover
             break
     assert info["termination_reason"] == "success" and info["is_success"]
     assert info["pollinated_order"] == [1, 0] and info["flowers_done"] == 2
-    steps_left = raw._max_steps - raw._steps
+    steps_left = round((info["mission_time_limit"] - info["time"]) / raw.control_dt)
     assert info["reward_success"] == pytest.approx(2.0 * 3 * steps_left)
 
 

@@ -103,10 +103,10 @@ def test_gym_make_in_process_after_import():
         for name in (env_id, f"skygrip_env:{env_id}"):
             env = gym.make(name)
             try:
-                obs, _ = env.reset(seed=0)
+                obs, info = env.reset(seed=0)
                 assert env.observation_space.contains(obs)
                 if env_id in skygrip_env.MISSION_IDS:  # the mission truncates itself
-                    assert env.spec.max_episode_steps is None and env.unwrapped._max_steps > 0
+                    assert env.spec.max_episode_steps is None and info["mission_time_limit"] > 0
                 else:
                     assert env.spec.max_episode_steps > 0
             finally:
