@@ -47,16 +47,19 @@ class CommandDelay:
         max_delay: the largest delay considered, steps (0 turns estimation off).
         forgetting: per-step factor of the exponentially weighted misses, (0, 1).
         min_samples: steps of evidence before the estimate may leave 0.
-        margin: a larger delay must lower the weighted miss by this fraction to be taken.
+        margin: another delay must lower the weighted miss of the current estimate by this
+            fraction to be taken ...
+        confirm: ... for this many steps in a row.
     """
 
     def __init__(self, control_dt: float, max_delay: int = 6, forgetting: float = 0.98,
-                 min_samples: int = 5, margin: float = 0.2) -> None:
+                 min_samples: int = 3, margin: float = 0.2, confirm: int = 5) -> None:
         self.control_dt = float(control_dt)
         self.max_delay = check_int("max_delay", max_delay, 0, 20)
         self.forgetting = check_range("forgetting", forgetting, 0.5, 0.9999)
         self.min_samples = check_int("min_samples", min_samples, 1, 100000)
         self.margin = check_range("margin", margin, 0.0, 0.9)
+        self.confirm = check_int("confirm", confirm, 1, 1000)
         self._model = QuadModel(self.control_dt)
         self.reset()
 
@@ -66,6 +69,8 @@ class CommandDelay:
         self._misses = np.zeros(candidates)
         self._samples = 0
         self._last_x: np.ndarray | None = None
+        self._challenger: int | None = None  # the candidate that leads the current estimate
+        self._wins = 0  # steps in a row it has led by the margin
         self.delay = 0
 
     def update(self, x: np.ndarray, thrust: float, force: np.ndarray) -> int:
@@ -93,10 +98,18 @@ class CommandDelay:
     def _choose(self) -> int:
         best = int(np.argmin(self._misses))
         base = MODEL_LAG_STEPS
-        # Leave the no-delay assumption only on clear evidence.
-        if best > base and self._misses[best] > (1.0 - self.margin) * self._misses[base]:
-            best = base
-        return max(0, best - base)
+        # Change the estimate (at first: leave the no-delay assumption) only on clear evidence:
+        # in quiet flight every candidate explains the rates about as well, and a bare argmin
+        # would flicker between them.
+        current = base + self.delay
+        if best == current or self._misses[best] > (1.0 - self.margin) * self._misses[current]:
+            self._challenger, self._wins = None, 0
+            return self.delay
+        # ... and only once the same candidate has kept that lead for `confirm` steps in a row
+        # (one unexplained jolt of the body rates, e.g. the arm's reaction, is not evidence).
+        self._wins = self._wins + 1 if best == self._challenger else 1
+        self._challenger = best
+        return max(0, best - base) if self._wins >= self.confirm else self.delay
 
     def record(self, u: np.ndarray) -> None:
         """The command (4,) sent this step."""

@@ -52,7 +52,8 @@ class MPPICost:
     Barriers (while :meth:`MPPI.set_barrier` gave a plane): ``ee_barrier
     max(0, ee_margin - d_ee)^2 + body_barrier max(0, body_margin - d_body)^2``
     with ``d`` the distance in front of the flower's plane (see
-    :mod:`skygrip_agents.mppi_kernels`).
+    :mod:`skygrip_agents.mppi_kernels`), the approach barrier, and the yaw weight
+    raised by ``barrier_yaw``; all times the barrier's scale.
     """
 
     position: float = 50.0
@@ -75,6 +76,11 @@ class MPPICost:
     # closes in on the plane no faster than rate x the end-effector's clearance.
     approach_barrier: float = 300.0
     approach_rate: float = 3.0
+    # Heading weight added while a barrier is on (times its scale): yawing swings the
+    # end-effector, 16 cm ahead of the arm's tip, back from the plane, so a plan under the
+    # barriers can buy clearance by turning away; then the arm, which reaches in the body's
+    # y-z plane, reaches sideways into the flower (wind, development seeds).
+    barrier_yaw: float = 8.0
 
     def __post_init__(self) -> None:
         with errors_as(MPPIConfigError):
@@ -229,10 +235,12 @@ class MPPI:
     def set_barrier(self, normal: np.ndarray, point: np.ndarray, scale: float = 1.0) -> None:
         """Keep the end-effector and the body clear of the plane through ``point`` (m, world)
         facing ``normal`` (world); the weights and margins are ``settings.cost``'s, times
-        ``scale`` (>= 0) for the weights."""
+        ``scale`` (>= 0) for the weights; the yaw weight gains ``scale * cost.barrier_yaw``."""
         if not scale >= 0.0 or not math.isfinite(scale):
             raise ValueError(f"set_barrier: scale={scale!r} must be a finite number >= 0")
         self._goal[kern.G_BARRIER_SCALE] = scale
+        cost = self.settings.cost
+        self._weights_cost[kern.W_YAW] = cost.yaw + scale * cost.barrier_yaw
         normal = np.asarray(normal, dtype=float)
         norm = float(np.linalg.norm(normal))
         if not norm > 1e-9 or not np.all(np.isfinite(normal)) or not np.all(np.isfinite(point)):
@@ -243,8 +251,9 @@ class MPPI:
         self._goal[kern.G_PLANE] = float(normal @ np.asarray(point, dtype=float))
 
     def clear_barrier(self) -> None:
-        """No plane to keep clear of (the barrier terms are zero)."""
+        """No plane to keep clear of (the barrier terms are zero, the yaw weight its own)."""
         self._goal[kern.G_NORMAL:kern.G_PLANE + 1] = 0.0
+        self._weights_cost[kern.W_YAW] = self.settings.cost.yaw
 
     # --- state ----------------------------------------------------------------
     @property

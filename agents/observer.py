@@ -51,6 +51,7 @@ class DisturbanceObserver:
         self._thrust = spec.HOVER_THRUST  # N, collective thrust estimate (motor lag)
         self._last_x: np.ndarray | None = None
         self._last_u: np.ndarray | None = None
+        self._updates = 0  # steps replayed since the reset
 
     @property
     def thrust(self) -> float:
@@ -73,7 +74,9 @@ class DisturbanceObserver:
         self._thrust = lagged_thrust(self._thrust, self._last_u[0], self._thrust_alpha)
         predicted = self._model.step(x_prev, self._last_u, self._force)
         miss = spec.TOTAL_MASS * (x[3:6] - predicted[3:6]) / self.control_dt  # N, velocity miss as force
-        self._force = self._force + self.gain * miss
+        self._updates += 1
+        gain = max(self.gain, 1.0 / self._updates)  # the running mean of the misses until it reaches `gain`
+        self._force = self._force + gain * miss
         norm = np.linalg.norm(self._force)
         if norm > self.max_force:
             self._force *= self.max_force / norm

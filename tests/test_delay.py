@@ -68,3 +68,23 @@ def test_expert_estimates_the_env_latency(latency, expected):
             break
     assert agent.command_delay == expected
     env.close()
+
+
+@pytest.mark.parametrize(("latency", "expected"), [(0.0, 0), (0.04, 2), (0.08, 4)])
+def test_delay_estimate_settles_and_stays(latency, expected):
+    """The estimate changes only when another delay leads by the margin for `confirm` steps:
+    in quiet flight (or after one jolt of the arm's reaction) it does not flicker."""
+    env = gym.make("SkyGrip-Align-v0", action_latency=latency)
+    agent = ExpertAgent.for_env("SkyGrip-Align-v0")
+    for seed in (3000, 3001):
+        obs, _ = env.reset(seed=seed)
+        agent.reset(seed)
+        history = []
+        for _ in range(75):
+            obs, _, terminated, truncated, _ = env.step(agent.act(obs))
+            history.append(agent.command_delay)
+            if terminated or truncated:
+                break
+        settled = history[history.index(expected):] if expected in history else []
+        assert len(settled) > 40 and set(settled) == {expected}, history
+    env.close()

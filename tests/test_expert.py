@@ -186,6 +186,19 @@ def test_disturbance_observer_finds_a_constant_force():
     np.testing.assert_array_equal(observer.force, np.zeros(3))
 
 
+def test_disturbance_observer_takes_the_first_steps_in_full():
+    """A push present from the first step is estimated at once (the running mean of the misses),
+    not at the steady gain's 30% a step: a gust at the start may leave no time to learn it."""
+    force = np.array([1.5, 0.0, 0.0])
+    plant, observer = QuadModel(0.02), DisturbanceObserver(0.02, gain=0.3, max_force=4.0)
+    x = QuadModel.hover_state((0.0, 0.0, 1.0))
+    u = np.array([HOVER_ACTION, 0.0, 0.0, 0.0])
+    observer.update(x[:13])
+    observer.record(x[:13], u)
+    x = plant.step(x, u, external_force=force)
+    np.testing.assert_allclose(observer.update(x[:13]), force, atol=0.02)  # one step: the whole force
+
+
 def test_agents_use_only_the_public_env_api():
     """agents/ imports skygrip_env's public names only: no submodules, no underscored names."""
     import ast

@@ -13,7 +13,7 @@ from skygrip_agents.guidance import Guidance, Target
 from skygrip_agents.mppi import MPPI, MPPICost, MPPISettings
 from skygrip_agents.quad_model import QuadModel
 from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import quat_to_mat
+from skygrip_env import quat_to_mat, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
 EE = spec.arm_forward_kinematics(np.zeros(2))  # body frame, arm straight
@@ -117,3 +117,52 @@ def test_barriers_and_climb_stop_the_contacts_of_strong_gusts():
         mppi=MPPISettings(cost=MPPICost(ee_barrier=0.0, body_barrier=0.0, approach_barrier=0.0)))
     assert _contacts(unsafe, seeds) >= 4
     assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
+
+
+def test_barrier_holds_the_heading():
+    """With a barrier on, the yaw weight gains ``barrier_yaw``: on MPPI's own model, with a goal
+    behind the flower's face, the plan turns less far from the flower to find clearance."""
+    def worst_yaw(barrier_yaw: float, seed: int) -> float:
+        cost = MPPICost(barrier_yaw=barrier_yaw)
+        mppi = MPPI(MPPISettings(num_samples=256, horizon=25, cost=cost, seed=seed))
+        model = QuadModel(0.02)
+        x = model.hover_state((FACE_X - 0.06 - EE[0], 0.0, 1.5))
+        goal = np.array([FACE_X - 0.04 - EE[0] + 0.10, 0.0, 1.5])
+        mppi.set_end_effector(EE, PLATE)
+        mppi.set_barrier(np.array([-1.0, 0.0, 0.0]), np.array([FACE_X, 0.0, 1.5]), 1.0)
+        worst = 0.0
+        for _ in range(100):
+            x = model.step(x, mppi.command(x, goal, 0.0))
+            worst = max(worst, abs(yaw_of_quat(x[6:10])))
+        return worst
+
+    held = [worst_yaw(8.0, seed) for seed in (1, 2, 3)]
+    loose = [worst_yaw(0.0, seed) for seed in (1, 2, 3)]
+    assert np.mean(held) < 0.7 * np.mean(loose)
+
+
+def test_expert_keeps_facing_the_flower_in_gusts():
+    """Development seeds 3005 and 3018, wind 2 m/s + gusts 1.5 m/s: without the barrier's heading
+    weight the expert turned 60-85 deg away under the barriers, and its arm, reaching in the
+    body's y-z plane, then reached sideways into the flower."""
+    for barrier_yaw, worst_allowed in ((8.0, 45.0), (0.0, None)):
+        cost = MPPICost(barrier_yaw=barrier_yaw)
+        settings = settings_for_env("SkyGrip-Align-v0", mppi=MPPISettings(cost=cost))
+        env = gym.make("SkyGrip-Align-v0", wind_speed=2.0, gust_std=1.5)
+        agent = ExpertAgent(settings, "state", "rates", env.unwrapped.control_dt)
+        worst = 0.0
+        for seed in (3005, 3018):
+            obs, _ = env.reset(seed=seed)
+            agent.reset(seed)
+            while True:
+                obs, _, term, trunc, info = env.step(agent.act(obs))
+                n = info["target_normal"]
+                off = yaw_of_quat(info["uav_quat"]) - np.arctan2(-n[1], -n[0])
+                worst = max(worst, abs(np.degrees(np.angle(np.exp(1j * off)))))
+                if term or trunc:
+                    break
+        env.close()
+        if worst_allowed is None:
+            assert worst > 55.0  # the check can fail: without the weight the heading is lost
+        else:
+            assert worst < worst_allowed
