@@ -250,18 +250,15 @@ def _rotate(qw, qx, qy, qz, rx, ry, rz):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
-def _normal_part(qw, qx, qy, qz, goal, rx, ry, rz):
-    """n . R(q) r for the body-frame vector r (n = goal[G_NORMAL:])."""
-    wx, wy, wz = _rotate(qw, qx, qy, qz, rx, ry, rz)
-    return goal[G_NORMAL] * wx + goal[G_NORMAL + 1] * wy + goal[G_NORMAL + 2] * wz
-
-
-@njit(cache=True, fastmath=True, error_model="numpy", inline="always")
 def _plate_reach(qw, qx, qy, qz, goal):
-    """How far the plate's nearest corner is in front of the body along n: n . R (r_e) - corners."""
-    ee = _normal_part(qw, qx, qy, qz, goal, goal[G_EE], goal[G_EE + 1], goal[G_EE + 2])
-    ay = _normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Y], goal[G_PLATE_Y + 1], goal[G_PLATE_Y + 2])
-    az = _normal_part(qw, qx, qy, qz, goal, goal[G_PLATE_Z], goal[G_PLATE_Z + 1], goal[G_PLATE_Z + 2])
+    """How far the plate's nearest corner is in front of the body along n: n . R (r_e) - corners.
+
+    ``n . R r = (R^T n) . r``: the normal goes into the body frame once (the conjugate
+    rotation) and meets the three body vectors there."""
+    bx, by, bz = _rotate(qw, -qx, -qy, -qz, goal[G_NORMAL], goal[G_NORMAL + 1], goal[G_NORMAL + 2])
+    ee = bx * goal[G_EE] + by * goal[G_EE + 1] + bz * goal[G_EE + 2]
+    ay = bx * goal[G_PLATE_Y] + by * goal[G_PLATE_Y + 1] + bz * goal[G_PLATE_Y + 2]
+    az = bx * goal[G_PLATE_Z] + by * goal[G_PLATE_Z + 1] + bz * goal[G_PLATE_Z + 2]
     return ee - abs(ay) - abs(az)
 
 
