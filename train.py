@@ -5,9 +5,12 @@
         [--resume runs/ppo/SkyGrip-Align-v0_1] [--no-progress]
     python train.py --algo bc --env SkyGrip-Align-v0 --dataset skygrip/align/expert-v0 [--epochs 60]
     python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40]
+    python train.py --algo student --env SkyGrip-Align-v0 [--rounds 8] [--episodes-per-round 30]
 
 ``bc`` and ``dagger`` (plain torch, state observations, :mod:`skygrip_agents.imitation`)
-write ``runs/<algo>/<env>_<n>/policy.pt``, scored with ``--agent torch:PATH/policy.pt``.
+and ``student`` (a CNN on the rgbd observation, DAgger with the state expert as a
+privileged teacher, :mod:`skygrip_agents.student`) write
+``runs/<algo>/<env>_<n>/policy.pt``, scored with ``--agent torch:PATH/policy.pt``.
 
 Hyperparameters come from ``hyperparams/<algo>.yml`` keyed by env id (``default``
 first, then the id's overrides, then the command line). Each run writes
@@ -36,7 +39,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from skygrip_agents import cli
 from skygrip_agents.training import ALGOS, train
 
-IMITATION_ALGOS = ("bc", "dagger")
+IMITATION_ALGOS = ("bc", "dagger", "student")
 
 
 def build_parser() -> cli.ArgumentParser:
@@ -56,10 +59,11 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--dataset", help="bc: the Minari dataset id (scripts/collect_demos.py)")
-    p.add_argument("--epochs", type=cli.positive_int, default=60, help="bc / dagger: epochs per fit")
-    p.add_argument("--rounds", type=cli.positive_int, default=6, help="dagger: rounds")
-    p.add_argument("--episodes-per-round", type=cli.positive_int, default=40,
-                   help="dagger: episodes per round")
+    p.add_argument("--epochs", type=cli.positive_int,
+                   help="bc / dagger: epochs per fit (60)")
+    p.add_argument("--rounds", type=cli.positive_int, help="dagger: rounds (6); student: rounds (8)")
+    p.add_argument("--episodes-per-round", type=cli.positive_int,
+                   help="dagger: episodes per round (40); student: (30)")
     return p
 
 
@@ -68,6 +72,19 @@ def _imitation(args) -> Path:
     from skygrip_env import ConfigError
 
     kwargs = cli.parse_env_kwargs(args.env_kwargs)
+    if args.algo == "student":
+        from skygrip_agents.student import train_student
+
+        if args.epochs is not None:
+            raise ConfigError("--epochs is for bc and dagger; the student fits a fixed number of "
+                              "steps per round")
+        options = {k: v for k, v in (("rounds", args.rounds), ("episodes_per_round", args.episodes_per_round))
+                   if v is not None}
+        return train_student(args.env, seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
+                             progress=not args.no_progress, **options)
+    args.epochs = 60 if args.epochs is None else args.epochs
+    args.rounds = 6 if args.rounds is None else args.rounds
+    args.episodes_per_round = 40 if args.episodes_per_round is None else args.episodes_per_round
     if args.algo == "bc":
         if not args.dataset:
             raise ConfigError("--algo bc needs --dataset ID (record one with scripts/collect_demos.py)")

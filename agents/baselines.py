@@ -203,9 +203,9 @@ def make_pretrained(name: str, env_id: str):
 
     folder = policy_dir(env_id, name)
     if (folder / "policy.pt").is_file():
-        from skygrip_agents.imitation import TorchPolicyAgent
+        from skygrip_agents.imitation import policy_agent
 
-        return TorchPolicyAgent(folder / "policy.pt")
+        return policy_agent(folder / "policy.pt")
     stats = folder / "vecnormalize.pkl"
     return SB3Agent(f"{policy_algo(folder)}:{folder / 'model.zip'}", stats=stats if stats.is_file() else None)
 
@@ -237,7 +237,7 @@ def make_agent(name: str, env: gym.Env, perception: str = "classical"):
             raise ConfigError(f"agent {name}: the env has no registered id to pick a shipped policy by")
         return make_pretrained(name.partition(":")[2], env.spec.id)
     if name.startswith("torch:"):
-        from skygrip_agents.imitation import TorchPolicyAgent
+        from skygrip_agents.imitation import policy_agent
 
-        return TorchPolicyAgent(name[6:])
+        return policy_agent(name[6:])
     return SB3Agent(name[4:])

@@ -29,7 +29,8 @@ import numpy as np
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_env import ConfigError, check_obs_frame, to_heading_frame
 
-__all__ = ["MLPPolicy", "TorchPolicyAgent", "fit", "train_bc", "train_dagger", "save_policy", "load_policy"]
+__all__ = ["MLPPolicy", "TorchPolicyAgent", "fit", "load_policy", "policy_agent", "save_policy", "train_bc",
+           "train_dagger"]
 
 _DEFAULTS = dict(hidden=(256, 256), epochs=60, batch_size=512, learning_rate=1e-3, weight_decay=1e-5)
 
@@ -121,7 +122,12 @@ def load_policy(path: Path):
     try:
         blob = torch.load(path, map_location="cpu", weights_only=True)
         settings = dict(blob["settings"])
-        policy = MLPPolicy(int(settings["obs_dim"]), int(settings["act_dim"]), tuple(settings["hidden"]))
+        if settings.get("policy") == "cnn":  # the camera-only student (skygrip_agents.student)
+            from skygrip_agents.student import CNNPolicy
+
+            policy = CNNPolicy(int(settings["obs_dim"]), int(settings["act_dim"]))
+        else:
+            policy = MLPPolicy(int(settings["obs_dim"]), int(settings["act_dim"]), tuple(settings["hidden"]))
         policy.load_state_dict(blob["state_dict"])
     except Exception as exc:  # not a torch file, truncated, or other keys
         raise ConfigError(f"cannot load {path} as a SkyGrip torch policy: "
@@ -130,11 +136,23 @@ def load_policy(path: Path):
     return policy, settings
 
 
+def policy_agent(path: Path | str):
+    """The evaluate.py agent of a ``policy.pt`` (``torch:PATH``): a :class:`TorchPolicyAgent` (BC,
+    DAgger; state observations) or a :class:`~skygrip_agents.student.StudentAgent` (rgbd)."""
+    policy, settings = load_policy(Path(path))
+    if settings.get("policy") == "cnn":
+        from skygrip_agents.student import StudentAgent
+
+        _torch().set_num_threads(1)  # as StudentAgent(path) does: one core per evaluation worker
+        return StudentAgent(policy=policy, settings=settings)
+    return TorchPolicyAgent(path, loaded=(policy, settings))
+
+
 class TorchPolicyAgent:
     """A policy saved by :func:`save_policy` as an evaluate.py agent (``torch:PATH``), state observations."""
 
-    def __init__(self, path: Path | str) -> None:
-        self.policy, self.settings = load_policy(Path(path))
+    def __init__(self, path: Path | str, loaded=None) -> None:
+        self.policy, self.settings = loaded if loaded is not None else load_policy(Path(path))
         self.obs_frame = check_obs_frame(str(self.settings.get("obs_frame", "world")))
         self._torch = _torch()
 

@@ -51,7 +51,7 @@ from skygrip_env.geometry import (
     yaw_of_quat,
     yaw_quat,
 )
-from skygrip_env.observation import ACTION_DIM, StateLayout, state_layout
+from skygrip_env.observation import ACTION_DIM, StateLayout, privileged_state, state_layout
 from skygrip_env.registration import ENV_IDS, MISSION_IDS, TASK_IDS, register_envs, supported_obs_modes
 
 # Loaded on first use (MuJoCo, dm_control, GL): agents that only read observations never pay for them.
@@ -89,7 +89,7 @@ __all__ = [
     # figures of the robot and the farm
     "robot_spec", "scene", "farm_layout",
     # observation layout
-    "ACTION_DIM", "StateLayout", "state_layout",
+    "ACTION_DIM", "StateLayout", "state_layout", "privileged_state",
     # heading-frame observations (a wrapper for learned policies)
     "OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame",
     # geometry

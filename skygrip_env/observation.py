@@ -163,3 +163,41 @@ class StateObserver:
         quat = self.slices["uav_quat"]
         state[quat] /= np.linalg.norm(state[quat])
         return state
+
+
+def privileged_state(obs, info: dict) -> np.ndarray:
+    """The ``obs_mode="state"`` vector (32) behind an rgbd or goal observation: for a *teacher*.
+
+    A policy that learns from the camera (``obs_mode="rgbd"``) never sees the target; a
+    privileged teacher that labels its steps during training may. This is the documented
+    way to read it: the observation's own state (26 values, with whatever state noise the
+    env added) followed by ``info["target_pos"] - info["ee_pos"]`` and ``info["target_normal"]``
+    (no noise on these two), in the state layout (:func:`state_layout`). With
+    ``state_noise_std=0`` it is exactly the vector ``obs_mode="state"`` returns in the same
+    physical state. (The two modes' episodes drift apart in the default settings: the
+    camera's depth noise draws from the env's RNG, which the gusts share.) Evaluation never
+    calls it: a camera-only student is scored on plain rgbd observations.
+    """
+    if isinstance(obs, dict):
+        key = "state" if "state" in obs else "observation"
+        if key not in obs:
+            raise ConfigError(f"privileged_state: observation keys {sorted(obs)}; expected 'state' (rgbd) "
+                              "or 'observation' (goal)")
+        state = np.asarray(obs[key], dtype=np.float32)
+    else:
+        state = np.asarray(obs, dtype=np.float32)
+    missing = [k for k in ("target_pos", "ee_pos", "target_normal") if k not in info]
+    if missing:
+        raise ConfigError(f"privileged_state: info lacks {missing} (pass the info of the same step)")
+    layout = state_layout("state")
+    base = state_layout("rgbd")
+    if state.shape == (layout.size,):  # already a state vector
+        return state.copy()
+    if state.shape[0] == state_layout("goal").size:  # goal mode: the normal is in it already
+        state = state[:base.size]
+    if state.shape != (base.size,):
+        raise ConfigError(f"privileged_state: state of shape {state.shape}; expected ({base.size},) (rgbd)")
+    rel = np.asarray(info["target_pos"], dtype=np.float64) - np.asarray(info["ee_pos"], dtype=np.float64)
+    out = np.concatenate([state, rel.astype(np.float32), np.asarray(info["target_normal"], dtype=np.float32)])
+    np.clip(out, *state_bounds("state"), out=out)
+    return out

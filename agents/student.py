@@ -1,0 +1,328 @@
+"""A camera-only student distilled from the expert with DAgger, the expert as a privileged teacher.
+
+The student sees what a deployed robot sees, the ``obs_mode="rgbd"`` observation:
+the arm camera's RGB and metric depth and the state *without* the target. The
+teacher is the state-observation expert; during training it reads the target
+through :func:`skygrip_env.privileged_state` (the rgbd state plus ``info``'s target),
+which the student never gets. DAgger (Ross et al., 2011): round 0 flies the
+teacher, round ``r`` flies the student with probability ``1 - beta ** r``; the
+teacher labels every step either way, the labels are aggregated and the student
+refitted (warm-started from the last round).
+
+The network (:func:`CNNPolicy`, ~0.13 M parameters): the image, averaged down to
+60 x 80, RGB and depth as four channels, through three convolutions; a spatial
+softmax turns each of the 32 feature maps into a keypoint (expected x and y), the
+depth there and how strongly it fired (Levine et al., 2016); with the
+normalized heading-frame state they go through a 256-256 MLP to the tanh action
+head, and to an auxiliary head that predicts the privileged target (target - EE
+and the facing normal, heading frame) during training only: a perception signal
+the action labels alone give slowly. The student is stateless (one frame, plus the
+previous action that the state carries).
+
+Runs: ``train.py --algo student --env SkyGrip-Align-v0`` writes
+``runs/student/<env>_<n>/policy.pt`` (``evaluate.py --agent torch:PATH``,
+``--agent pretrained:student``).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import skygrip_env  # noqa: F401  (registers the ids)
+from skygrip_env import ConfigError, privileged_state, state_layout, to_heading_frame
+
+__all__ = ["IMAGE_SIZE", "CNNPolicy", "StudentAgent", "preprocess", "train_student"]
+
+#: (height, width) the student's network sees; larger camera images are averaged down to it.
+IMAGE_SIZE = (60, 80)
+#: m, depth divided by this before the network (0 stays "no return").
+DEPTH_SCALE = 2.0
+_STATE = state_layout("rgbd")
+_AUX = slice(state_layout("state").target_rel.start, state_layout("state").target_normal.stop)
+_DEFAULTS = dict(steps_per_round=600, batch_size=128, learning_rate=1e-3, weight_decay=1e-5, aux_weight=1.0)
+
+
+def _torch():
+    try:
+        import torch
+    except ImportError as exc:
+        raise ConfigError("the camera-only student needs torch (pip install 'skygrip[train]')") from exc
+    return torch
+
+
+def preprocess(obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(rgb uint8 (3, 60, 80), depth float16 (1, 60, 80), heading-frame state float32 (26,)) from an
+    rgbd observation of any image size that is a whole multiple of 60 x 80 (160 x 120 by default).
+
+    RGB is averaged over each block; depth over the block's valid pixels (0 where none is).
+    """
+    if not isinstance(obs, dict) or not {"rgb", "depth", "state"} <= set(obs):
+        raise ConfigError("the camera-only student reads rgbd observations (obs_mode='rgbd'): "
+                          "a dict with 'rgb', 'depth' and 'state'")
+    rgb, depth = np.asarray(obs["rgb"]), np.asarray(obs["depth"], dtype=np.float32)
+    h, w = IMAGE_SIZE
+    if rgb.ndim != 3 or rgb.shape[0] % h or rgb.shape[1] % w or rgb.shape[0] // h != rgb.shape[1] // w:
+        raise ConfigError(f"image of {rgb.shape[1]}x{rgb.shape[0]}: the student needs a whole multiple "
+                          f"of {w}x{h} (image_size=(160, 120) by default)")
+    k = rgb.shape[0] // h
+    blocks = rgb.reshape(h, k, w, k, 3).astype(np.float32).mean(axis=(1, 3))
+    d = depth.reshape(h, k, w, k)
+    valid = (d > 0).sum(axis=(1, 3))
+    mean_depth = np.where(valid > 0, d.sum(axis=(1, 3)) / np.maximum(valid, 1), 0.0)
+    state = to_heading_frame(np.asarray(obs["state"], dtype=np.float32), "rgbd")
+    return (np.rint(blocks).astype(np.uint8).transpose(2, 0, 1),
+            (mean_depth / DEPTH_SCALE).astype(np.float16)[None], state)
+
+
+def _aux_target(privileged: np.ndarray) -> np.ndarray:
+    """The auxiliary head's target: target - EE and the facing normal, heading frame (6,)."""
+    return to_heading_frame(privileged, "state")[_AUX]
+
+
+def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, channels: int = 32,  # noqa: N802
+              hidden=(256, 256)):
+    """The student network (module docstring); ``forward(rgb, depth, state) -> (action, aux)``."""
+    torch = _torch()
+    nn = torch.nn
+
+    class _Student(nn.Module):
+        def __init__(self):
+            super().__init__()
+            c = channels
+            self.conv = nn.Sequential(
+                nn.Conv2d(4, c // 2, 5, stride=2, padding=2), nn.ReLU(),
+                nn.Conv2d(c // 2, c, 3, stride=2, padding=1), nn.ReLU(),
+                nn.Conv2d(c, c, 3, stride=1, padding=1))
+            self.softmax_temperature = nn.Parameter(torch.ones(1))
+            layers, width = [], 4 * c + state_dim
+            for size in hidden:
+                layers += [nn.Linear(width, size), nn.ReLU()]
+                width = size
+            self.trunk = nn.Sequential(*layers)
+            self.action = nn.Linear(width, act_dim)
+            self.aux = nn.Linear(width, aux_dim)
+            self.register_buffer("state_mean", torch.zeros(state_dim))
+            self.register_buffer("state_std", torch.ones(state_dim))
+            self.register_buffer("aux_mean", torch.zeros(aux_dim))
+            self.register_buffer("aux_std", torch.ones(aux_dim))
+
+        def features(self, rgb, depth):
+            depth = depth.float()
+            x = torch.cat([rgb.float() / 255.0, depth], dim=1)
+            logits = self.conv(x)  # (B, C, h, w)
+            b, c, h, w = logits.shape
+            flat = logits.reshape(b, c, h * w)
+            attention = torch.softmax(flat / self.softmax_temperature, dim=-1)
+            ys = torch.linspace(-1.0, 1.0, h, device=x.device)
+            xs = torch.linspace(-1.0, 1.0, w, device=x.device)
+            grid_y, grid_x = torch.meshgrid(ys, xs, indexing="ij")
+            kx = attention @ grid_x.reshape(-1, 1)
+            ky = attention @ grid_y.reshape(-1, 1)
+            small_depth = nn.functional.adaptive_avg_pool2d(depth, (h, w)).reshape(b, 1, h * w)
+            kd = (attention * small_depth).sum(-1, keepdim=True)
+            strength = flat.amax(-1, keepdim=True)
+            return torch.cat([kx, ky, kd, strength], dim=-1).reshape(b, 4 * c)
+
+        def forward(self, rgb, depth, state):
+            z = torch.cat([self.features(rgb, depth), (state - self.state_mean) / self.state_std], dim=-1)
+            z = self.trunk(z)
+            return torch.tanh(self.action(z)), self.aux(z) * self.aux_std + self.aux_mean
+
+    return _Student()
+
+
+class StudentAgent:
+    """A trained student (``policy.pt`` with ``policy: cnn``) as an evaluate.py agent, rgbd observations.
+
+    Loaded from a file (evaluation), it sets torch to one thread in its process: the
+    per-step cost is quoted on one core, and evaluate.py's workers each take a core.
+    """
+
+    def __init__(self, path: Path | str | None = None, *, policy=None, settings: dict | None = None) -> None:
+        torch = _torch()
+        if policy is None:
+            from skygrip_agents.imitation import load_policy
+
+            policy, settings = load_policy(Path(path))
+            torch.set_num_threads(1)
+        self.policy, self.settings = policy.eval(), dict(settings or {})
+        self._torch = torch
+
+    def reset(self, seed: int | None = None) -> None:
+        pass
+
+    def act(self, obs) -> np.ndarray:
+        rgb, depth, state = preprocess(obs)
+        t = self._torch
+        with t.no_grad():
+            batch = (t.as_tensor(rgb)[None], t.as_tensor(depth)[None], t.as_tensor(state)[None])
+            action, _ = self.policy(*batch)
+        return action[0].numpy()
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """stable-baselines3-compatible: (action, state)."""
+        return self.act(observation), state
+
+
+class _Buffer:
+    """The aggregated DAgger data: preprocessed frames, states, teacher labels, auxiliary targets."""
+
+    def __init__(self) -> None:
+        self.rgb, self.depth, self.state, self.label, self.aux = [], [], [], [], []
+
+    def add(self, obs, privileged: np.ndarray, label: np.ndarray) -> None:
+        rgb, depth, state = preprocess(obs)
+        self.rgb.append(rgb)
+        self.depth.append(depth)
+        self.state.append(state)
+        self.label.append(np.asarray(label, dtype=np.float32))
+        self.aux.append(_aux_target(privileged))
+
+    def __len__(self) -> int:
+        return len(self.label)
+
+    def arrays(self):
+        return (np.stack(self.rgb), np.stack(self.depth), np.stack(self.state), np.stack(self.label),
+                np.stack(self.aux))
+
+
+def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: int, learning_rate: float,
+         weight_decay: float, aux_weight: float, optimizer=None):
+    """``steps_per_round`` Adam steps on minibatches drawn from the aggregate (a fixed budget per
+    round, however large the aggregate grows); returns (optimizer, mean action loss, mean aux loss
+    over the round's last tenth)."""
+    torch = _torch()
+    torch.manual_seed(seed)
+    rgb, depth, state, label, aux = (torch.as_tensor(a) for a in data.arrays())
+    if optimizer is None:
+        optimizer = torch.optim.Adam(policy.parameters(), lr=learning_rate, weight_decay=weight_decay)
+    generator = torch.Generator().manual_seed(seed)
+    policy.train()
+    tail = max(1, steps_per_round // 10)
+    action_losses, aux_losses = [], []
+    for step in range(steps_per_round):
+        idx = torch.randint(len(label), (min(batch_size, len(label)),), generator=generator)
+        action, predicted = policy(rgb[idx], depth[idx], state[idx])
+        action_loss = torch.mean((action - label[idx]) ** 2)
+        aux_loss = torch.mean(((predicted - aux[idx]) / policy.aux_std) ** 2)
+        loss = action_loss + aux_weight * aux_loss
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+        if step >= steps_per_round - tail:
+            action_losses.append(float(action_loss.detach()))
+            aux_losses.append(float(aux_loss.detach()))
+    policy.eval()
+    return optimizer, float(np.mean(action_losses)), float(np.mean(aux_losses))
+
+
+def _rollouts(env: gym.Env, teacher, student: StudentAgent | None, beta: float, episodes: int, seed: int,
+              rng: np.random.Generator, data: _Buffer) -> tuple[int, int]:
+    """Fly ``episodes`` episodes (the teacher, or the student with probability ``1 - beta``), the teacher
+    labelling every step from the privileged state; returns (successes, flower contacts)."""
+    successes = contacts = 0
+    for i in range(episodes):
+        obs, info = env.reset(seed=seed + i)
+        teacher.reset(seed + i)
+        done = False
+        while not done:
+            privileged = privileged_state(obs, info)
+            label = teacher.act(privileged)
+            data.add(obs, privileged, label)
+            action = label if student is None or rng.random() < beta else student.act(obs)
+            teacher.applied(action)  # its observer follows what was flown
+            obs, _, terminated, truncated, info = env.step(action)
+            done = terminated or truncated
+        successes += bool(info["is_success"])
+        contacts += info["termination_reason"] == "flower_contact"
+    return successes, contacts
+
+
+def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30, beta: float = 0.5,
+                  seed: int = 0, env_kwargs: dict | None = None, out: Path = Path("runs"),
+                  record: dict | None = None, progress: bool = False, **fit_kwargs) -> Path:
+    """DAgger of the camera-only student with the state expert as the privileged teacher; returns the
+    run folder ``<out>/student/<env>_<n>/``. Round ``r`` uses seeds ``seed + 1000 r + i``."""
+    from skygrip_agents import ExpertAgent
+    from skygrip_agents.imitation import save_policy
+    from skygrip_agents.settings import settings_for_env
+    from skygrip_agents.training import REPORT_SEEDS, next_run_dir
+
+    env_kwargs = dict(env_kwargs or {})
+    if env_kwargs.setdefault("obs_mode", "rgbd") != "rgbd":
+        raise ConfigError(f"the student trains on obs_mode='rgbd', got obs_mode={env_kwargs['obs_mode']!r}")
+    if rounds < 1 or episodes_per_round < 1:
+        raise ConfigError(f"rounds={rounds} and episodes_per_round={episodes_per_round} must be >= 1")
+    if seed + 1000 * rounds + episodes_per_round >= REPORT_SEEDS:
+        raise ConfigError(f"seed={seed}: the student's episodes would reach the report seeds "
+                          f"({REPORT_SEEDS} up)")
+    if not 0.0 <= beta <= 1.0:
+        raise ConfigError(f"beta={beta} must be in [0, 1]")
+    unknown = set(fit_kwargs) - set(_DEFAULTS)
+    if unknown:
+        raise ConfigError(f"train_student: unknown option(s) {sorted(unknown)}; allowed: {sorted(_DEFAULTS)}")
+    options = {**_DEFAULTS, **fit_kwargs}
+    torch = _torch()
+    threads = torch.get_num_threads()
+    # One thread: on a shared 2-core machine two torch threads beside the renderer spin-wait
+    # for each other (measured: 87-120 ms per student step against 7 ms on one thread).
+    torch.set_num_threads(1)
+    env = gym.make(env_id, **env_kwargs)
+    u = env.unwrapped
+    if u.obs_mode != "rgbd":
+        raise ConfigError(f"{env_id} has no rgbd observations")
+    teacher = ExpertAgent(settings_for_env(env_id, standoff=u.standoff), "state", "rates", u.control_dt)
+    rng = np.random.default_rng(seed)
+    torch.manual_seed(seed)
+    policy = CNNPolicy()
+    data, log, optimizer, student = _Buffer(), [], None, None
+    start = time.perf_counter()
+    for r in range(rounds):
+        share = 1.0 if student is None else beta ** r
+        flown = time.perf_counter()
+        successes, contacts = _rollouts(env, teacher, student, share, episodes_per_round, seed + 1000 * r,
+                                        rng, data)
+        flown = time.perf_counter() - flown
+        if r == 0:  # the normalization comes from the teacher's own episodes
+            _, _, states, _, aux = data.arrays()
+            policy.state_mean.copy_(torch.as_tensor(states.mean(0)))
+            policy.state_std.copy_(torch.as_tensor(states.std(0)).clamp_min(1e-3))
+            policy.aux_mean.copy_(torch.as_tensor(aux.mean(0)))
+            policy.aux_std.copy_(torch.as_tensor(aux.std(0)).clamp_min(1e-2))
+        fitted = time.perf_counter()
+        optimizer, action_loss, aux_loss = _fit(policy, data, seed=seed + r, optimizer=optimizer,
+                                                **options)
+        fitted = time.perf_counter() - fitted
+        student = StudentAgent(policy=policy)
+        log.append({"round": r, "samples": len(data), "episodes": episodes_per_round, "expert_share": share,
+                    "success_flown": successes / episodes_per_round,
+                    "contacts_flown": contacts / episodes_per_round, "action_loss": action_loss,
+                    "aux_loss": aux_loss, "fly_seconds": round(flown, 1), "fit_seconds": round(fitted, 1)})
+        if progress:
+            print(f"student {env_id} round {r}: {len(data)} samples, flown {successes}/{episodes_per_round} "
+                  f"success, {contacts} contacts (expert share {share:.3f}), action loss {action_loss:.4f}, "
+                  f"aux loss {aux_loss:.3f} ({flown:.0f} s flying, {fitted:.0f} s fitting)", flush=True)
+    env.close()
+    torch.set_num_threads(threads)
+    wall = time.perf_counter() - start
+    settings: dict[str, Any] = {
+        "algo": "student", "policy": "cnn", "env": env_id, "obs_mode": "rgbd", "obs_frame": "heading",
+        "image_size": list(IMAGE_SIZE), "obs_dim": _STATE.size, "act_dim": 6, "rounds": rounds,
+        "episodes_per_round": episodes_per_round, "beta": beta, "seed": seed, "env_kwargs": env_kwargs,
+        "round_log": log, **options}
+    run = next_run_dir(Path(out), "student", env_id)
+    import yaml
+
+    save_policy(run / "policy.pt", policy, settings)
+    (run / "config.yml").write_text(yaml.safe_dump(settings))
+    record = record or dict(algo="student", env=env_id, seed=seed, rounds=rounds,
+                            episodes_per_round=episodes_per_round, beta=beta)
+    (run / "args.yml").write_text(yaml.safe_dump({k: str(v) if isinstance(v, Path) else v
+                                                  for k, v in record.items()}))
+    (run / "timing.yml").write_text(yaml.safe_dump({"wall_seconds": round(wall, 1), "samples": len(data)}))
+    return run

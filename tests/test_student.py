@@ -1,0 +1,137 @@
+"""The camera-only student: the teacher's privileged state, the image preprocessing, fitting,
+the DAgger run folder and evaluate.py on plain rgbd observations."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+from skygrip_env import ConfigError, privileged_state, state_layout
+
+torch = pytest.importorskip("torch")
+
+from skygrip_agents.student import (  # noqa: E402
+    IMAGE_SIZE,
+    CNNPolicy,
+    StudentAgent,
+    _Buffer,
+    _fit,
+    preprocess,
+    train_student,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+QUIET = dict(wind_speed=0.0, gust_std=0.0, depth_noise_std=0.0, depth_missing_prob=0.0)
+
+
+@pytest.mark.parametrize("env_id", ["SkyGrip-Align-v0", "SkyGrip-Approach-v0"])
+def test_privileged_state_is_the_state_observation(env_id):
+    """With no random draw that the camera and the gusts share, an rgbd and a state env fly the same
+    episode, and the teacher's privileged state is the state observation, to the bit."""
+    state_env = gym.make(env_id, **QUIET)
+    rgbd_env = gym.make(env_id, obs_mode="rgbd", **QUIET)
+    expected, _ = state_env.reset(seed=7)
+    obs, info = rgbd_env.reset(seed=7)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        np.testing.assert_array_equal(privileged_state(obs, info), expected)
+        action = rng.uniform(-0.3, 0.3, 6).astype(np.float32)
+        expected, *_ = state_env.step(action)
+        obs, _, _, _, info = rgbd_env.step(action)
+    assert obs["state"].shape == (state_layout("rgbd").size,)  # the student's own state has no target
+
+
+def test_privileged_state_inputs_are_checked():
+    env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
+    obs, info = env.reset(seed=0)
+    with pytest.raises(ConfigError, match="info lacks"):
+        privileged_state(obs, {})
+    with pytest.raises(ConfigError, match="expected 'state'"):
+        privileged_state({"rgb": obs["rgb"]}, info)
+    with pytest.raises(ConfigError, match="shape"):
+        privileged_state(np.zeros(10), info)
+
+
+def test_preprocess_averages_blocks_and_ignores_missing_depth():
+    h, w = IMAGE_SIZE
+    rgb = np.zeros((2 * h, 2 * w, 3), np.uint8)
+    rgb[0::2, 0::2] = 200  # a quarter of each block
+    depth = np.full((2 * h, 2 * w, 1), 1.0, np.float32)
+    depth[0::2, :, 0] = 0.0  # half the pixels have no return
+    depth[1, 1, 0] = 3.0
+    state = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=0)[0]["state"]
+    small_rgb, small_depth, heading_state = preprocess({"rgb": rgb, "depth": depth, "state": state})
+    assert small_rgb.shape == (3, h, w) and small_rgb.dtype == np.uint8
+    assert small_depth.shape == (1, h, w) and small_depth.dtype == np.float16
+    assert heading_state.shape == (state_layout("rgbd").size,)
+    assert small_rgb[0, 5, 5] == 50
+    assert small_depth[0, 0, 0] == pytest.approx((1.0 + 3.0) / 2 / 2.0, abs=1e-3)  # valid pixels only, /2 m
+    assert small_depth[0, 5, 5] == pytest.approx(0.5, abs=1e-3)
+    depth[:2, :2] = 0.0
+    assert preprocess({"rgb": rgb, "depth": depth, "state": state})[1][0, 0, 0] == 0.0  # no return at all
+    with pytest.raises(ConfigError, match="whole multiple"):
+        preprocess({"rgb": rgb[:100], "depth": depth[:100], "state": state})
+    with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
+        preprocess(state)
+
+
+def test_fitting_lowers_the_loss_on_the_teachers_steps():
+    from skygrip_agents import ExpertAgent
+
+    env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
+    teacher = ExpertAgent.for_env("SkyGrip-Align-v0")
+    data = _Buffer()
+    obs, info = env.reset(seed=3)
+    for _ in range(60):
+        privileged = privileged_state(obs, info)
+        label = teacher.act(privileged)
+        data.add(obs, privileged, label)
+        obs, _, terminated, truncated, info = env.step(label)
+        if terminated or truncated:
+            break
+    torch.manual_seed(0)
+    policy = CNNPolicy()
+    options = dict(batch_size=32, learning_rate=1e-3, weight_decay=0.0, aux_weight=1.0)
+    _, first, first_aux = _fit(policy, data, seed=0, steps_per_round=1, **options)
+    _, last, last_aux = _fit(policy, data, seed=0, steps_per_round=150, **options)
+    assert last < 0.5 * first and last_aux < first_aux
+
+
+def test_student_run_folder_loads_and_evaluate_py_scores_it(tmp_path):
+    run = train_student("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, steps_per_round=3, out=tmp_path)
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["policy"] == "cnn" and config["obs_mode"] == "rgbd"
+    assert [r["round"] for r in config["round_log"]] == [0, 1]
+    assert config["round_log"][0]["expert_share"] == 1.0 and config["round_log"][1]["expert_share"] == 0.5
+    agent = StudentAgent(run / "policy.pt")
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=1)
+    action = agent.act(obs)
+    assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
+    with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
+        agent.act(obs["state"])
+    out = tmp_path / "eval.json"
+    subprocess.run([sys.executable, str(ROOT / "evaluate.py"), "--env", "SkyGrip-Align-v0", "--env-kwargs",
+                    "obs_mode=rgbd", "--agent", f"torch:{run / 'policy.pt'}", "--episodes", "1",
+                    "--seed", "5", "--json", str(out), "--no-progress"],
+                   check=True, capture_output=True, timeout=300)
+    assert json.loads(out.read_text())["episodes"] == 1
+
+
+def test_student_arguments_are_checked(tmp_path):
+    with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
+        train_student("SkyGrip-Align-v0", env_kwargs={"obs_mode": "state"}, out=tmp_path)
+    with pytest.raises(ConfigError, match="report seeds"):
+        train_student("SkyGrip-Align-v0", seed=99_000, out=tmp_path)
+    with pytest.raises(ConfigError, match="unknown option"):
+        train_student("SkyGrip-Align-v0", epochs=3, out=tmp_path)
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "student", "--env",
+                           "SkyGrip-Align-v0", "--epochs", "3", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "--epochs is for bc and dagger" in proc.stderr, proc.stderr
