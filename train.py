@@ -62,6 +62,8 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--epochs", type=cli.positive_int,
                    help="bc / dagger: epochs per fit (60)")
     p.add_argument("--rounds", type=cli.positive_int, help="dagger: rounds (6); student: rounds (8)")
+    p.add_argument("--fine-features", action="store_true",
+                   help="bc / dagger: also feed tanh(target_rel / 0.1 m) and tanh(uav_vel / 0.2 m/s)")
     p.add_argument("--episodes-per-round", type=cli.positive_int,
                    help="dagger: episodes per round (40); student: (30)")
     return p
@@ -75,6 +77,8 @@ def _imitation(args) -> Path:
     if args.algo == "student":
         from skygrip_agents.student import train_student
 
+        if args.fine_features:
+            raise ConfigError("--fine-features is for bc and dagger (the student reads the camera)")
         if args.epochs is not None:
             raise ConfigError("--epochs is for bc and dagger; the student fits a fixed number of "
                               "steps per round")
@@ -91,10 +95,10 @@ def _imitation(args) -> Path:
         if kwargs:
             raise ConfigError("--algo bc trains on the dataset's own env settings; drop --env-kwargs")
         return train_bc(args.env, args.dataset, seed=args.seed, out=args.out, record=vars(args),
-                        epochs=args.epochs)
+                        epochs=args.epochs, fine_features=args.fine_features)
     return train_dagger(args.env, rounds=args.rounds, episodes_per_round=args.episodes_per_round,
                         seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
-                        progress=not args.no_progress, epochs=args.epochs)
+                        progress=not args.no_progress, epochs=args.epochs, fine_features=args.fine_features)
 
 
 def main(argv: list[str] | None = None) -> Path:

@@ -66,23 +66,40 @@ def MLPPolicy(obs_dim: int, act_dim: int, hidden=(256, 256)):  # noqa: N802  (a 
     return _Policy()
 
 
-def _prepare(states: np.ndarray, obs_frame: str) -> np.ndarray:
+#: (field, scale) of the fine features: tanh(field / scale), appended when ``fine_features`` is on.
+FINE_FEATURES = (("target_rel", 0.1), ("uav_vel", 0.2))
+
+
+def _prepare(states: np.ndarray, obs_frame: str, fine_features: bool = False) -> np.ndarray:
+    """The policy's input: the state vectors in ``obs_frame``, and with ``fine_features`` also
+    ``tanh(target_rel / 0.1 m)`` and ``tanh(uav_vel / 0.2 m/s)``.
+
+    Why: on Approach the target is 1-4 m away at the start, so the normalization's scale
+    is metres, and the last centimetres that decide the hold are a few hundredths of a
+    standard deviation; the squashed copies keep them large near the target.
+    """
     states = np.asarray(states, dtype=np.float32)
     if obs_frame == "heading":
         states = np.stack([to_heading_frame(s, "state") for s in states])
+    if fine_features:
+        from skygrip_env import state_layout
+
+        layout = state_layout("state")
+        extra = [np.tanh(states[:, getattr(layout, name)] / scale) for name, scale in FINE_FEATURES]
+        states = np.concatenate([states, *extra], axis=1).astype(np.float32)
     return states
 
 
 def fit(states: np.ndarray, actions: np.ndarray, *, obs_frame: str = "heading", seed: int = 0,
         hidden=(256, 256), epochs: int = 60, batch_size: int = 512, learning_rate: float = 1e-3,
-        weight_decay: float = 1e-5, policy=None):
+        weight_decay: float = 1e-5, policy=None, fine_features: bool = False):
     """Fit a policy to (state, action) pairs (world-frame state vectors); returns (policy, final loss).
 
     ``policy`` continues training an existing one (its statistics are kept).
     """
     torch = _torch()
     torch.manual_seed(seed)
-    x = torch.as_tensor(_prepare(states, obs_frame))
+    x = torch.as_tensor(_prepare(states, obs_frame, fine_features))
     y = torch.as_tensor(np.asarray(actions, dtype=np.float32))
     if x.shape[0] != y.shape[0] or x.shape[0] == 0:
         raise ConfigError(f"fit: {x.shape[0]} states and {y.shape[0]} actions; need as many, at least one")
@@ -154,6 +171,7 @@ class TorchPolicyAgent:
     def __init__(self, path: Path | str, loaded=None) -> None:
         self.policy, self.settings = loaded if loaded is not None else load_policy(Path(path))
         self.obs_frame = check_obs_frame(str(self.settings.get("obs_frame", "world")))
+        self.fine_features = bool(self.settings.get("fine_features", False))
         self._torch = _torch()
 
     def reset(self, seed: int | None = None) -> None:
@@ -162,7 +180,7 @@ class TorchPolicyAgent:
     def act(self, obs) -> np.ndarray:
         if isinstance(obs, dict):
             raise ConfigError("this policy reads state observations (obs_mode='state')")
-        state = _prepare(np.asarray(obs)[None], self.obs_frame)
+        state = _prepare(np.asarray(obs)[None], self.obs_frame, self.fine_features)
         with self._torch.no_grad():
             return self.policy(self._torch.as_tensor(state))[0].numpy()
 
@@ -171,11 +189,16 @@ class TorchPolicyAgent:
         return self.act(observation), state
 
 
-def _settings(algo: str, env_id: str, obs_frame: str, hidden, extra: dict) -> dict[str, Any]:
+def _settings(algo: str, env_id: str, obs_frame: str, hidden, extra: dict,
+              fine_features: bool = False) -> dict[str, Any]:
     from skygrip_env import ACTION_DIM, state_layout
 
-    return {"algo": algo, "env": env_id, "obs_mode": "state", "obs_frame": obs_frame,
-            "obs_dim": state_layout("state").size, "act_dim": ACTION_DIM, "hidden": list(hidden), **extra}
+    size = state_layout("state").size
+    if fine_features:
+        size += sum(getattr(state_layout("state"), name).stop - getattr(state_layout("state"), name).start
+                    for name, _ in FINE_FEATURES)
+    return {"algo": algo, "env": env_id, "obs_mode": "state", "obs_frame": obs_frame, "obs_dim": size,
+            "fine_features": bool(fine_features), "act_dim": ACTION_DIM, "hidden": list(hidden), **extra}
 
 
 def _write_run(run: Path, policy, settings: dict, record: dict, wall: float, samples: int) -> Path:
@@ -196,7 +219,8 @@ def _check_state_env(env_id: str, env_kwargs: dict) -> None:
 
 
 def train_bc(env_id: str, dataset_id: str, *, seed: int = 0, obs_frame: str = "heading",
-             out: Path = Path("runs"), record: dict | None = None, **fit_kwargs) -> Path:
+             out: Path = Path("runs"), record: dict | None = None, fine_features: bool = False,
+             **fit_kwargs) -> Path:
     """Behaviour cloning from the Minari dataset ``dataset_id``; returns the run folder."""
     from skygrip_agents.demos import load_demos
     from skygrip_agents.training import next_run_dir
@@ -214,12 +238,13 @@ def train_bc(env_id: str, dataset_id: str, *, seed: int = 0, obs_frame: str = "h
     states, actions = np.concatenate(states), np.concatenate(actions)
     start = time.perf_counter()
     options = {**_DEFAULTS, **fit_kwargs}
-    policy, loss = fit(states, actions, obs_frame=obs_frame, seed=seed, **options)
+    policy, loss = fit(states, actions, obs_frame=obs_frame, seed=seed, fine_features=fine_features,
+                       **options)
     wall = time.perf_counter() - start
     run = next_run_dir(Path(out), "bc", env_id)
     settings = _settings("bc", env_id, obs_frame, options["hidden"],
                          {"dataset": dataset_id, "final_loss": loss, "seed": seed,
-                          **{k: v for k, v in options.items() if k != "hidden"}})
+                          **{k: v for k, v in options.items() if k != "hidden"}}, fine_features)
     record = record or dict(algo="bc", env=env_id, dataset=dataset_id, seed=seed, obs_frame=obs_frame)
     return _write_run(run, policy, settings, record, wall, len(states))
 
@@ -254,7 +279,7 @@ def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: flo
 def train_dagger(env_id: str, *, rounds: int = 6, episodes_per_round: int = 40, beta: float = 0.5,
                  seed: int = 0, obs_frame: str = "heading", env_kwargs: dict | None = None,
                  out: Path = Path("runs"), record: dict | None = None, progress: bool = False,
-                 **fit_kwargs) -> Path:
+                 fine_features: bool = False, **fit_kwargs) -> Path:
     """DAgger with the classical expert as the teacher; returns the run folder.
 
     Episodes of round ``r`` use seeds ``seed + 1000 r + i`` (development seeds).
@@ -276,7 +301,7 @@ def train_dagger(env_id: str, *, rounds: int = 6, episodes_per_round: int = 40, 
     expert_settings = settings_for_env(env_id)
     rng = np.random.default_rng(seed)
     options = {**_DEFAULTS, **fit_kwargs}
-    settings = _settings("dagger", env_id, obs_frame, options["hidden"], {})
+    settings = _settings("dagger", env_id, obs_frame, options["hidden"], {}, fine_features)
     states, labels, log = [], [], []
     policy, learner, loss = None, None, float("nan")
     start = time.perf_counter()
@@ -286,8 +311,9 @@ def train_dagger(env_id: str, *, rounds: int = 6, episodes_per_round: int = 40, 
                                                       episodes_per_round, seed + 1000 * r, rng)
         states += new_states
         labels += new_labels
-        policy, loss = fit(np.array(states), np.array(labels), obs_frame=obs_frame, seed=seed + r, **options)
-        learner = _InMemoryAgent(policy, obs_frame)
+        policy, loss = fit(np.array(states), np.array(labels), obs_frame=obs_frame, seed=seed + r,
+                           fine_features=fine_features, **options)
+        learner = _InMemoryAgent(policy, obs_frame, fine_features)
         log.append({"round": r, "samples": len(states), "episodes": episodes_per_round,
                     "success_flown": successes / episodes_per_round,
                     "expert_share": 1.0 if r == 0 else beta ** r, "loss": loss})
@@ -307,6 +333,7 @@ def train_dagger(env_id: str, *, rounds: int = 6, episodes_per_round: int = 40, 
 class _InMemoryAgent(TorchPolicyAgent):
     """A :class:`TorchPolicyAgent` around a policy that is still in memory."""
 
-    def __init__(self, policy, obs_frame: str) -> None:  # noqa: D107
+    def __init__(self, policy, obs_frame: str, fine_features: bool = False) -> None:  # noqa: D107
         self.policy, self.settings, self.obs_frame = policy.eval(), {}, obs_frame
+        self.fine_features = fine_features
         self._torch = _torch()

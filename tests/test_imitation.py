@@ -131,3 +131,26 @@ def test_expert_labelling_another_policy_estimates_from_what_was_flown():
     assert estimate(tell=True) < 0.5 * estimate(tell=False)
     with pytest.raises(ConfigError, match="expected \\(6,\\)"):
         ExpertAgent.for_env("SkyGrip-Align-v0").applied(np.zeros(4))
+
+
+def test_fine_features_widen_the_input_and_round_trip(tmp_path):
+    from skygrip_agents.imitation import _prepare, _settings
+
+    states = _states(8)
+    plain, fine = _prepare(states, "heading"), _prepare(states, "heading", fine_features=True)
+    assert fine.shape == (8, plain.shape[1] + 6)
+    np.testing.assert_array_equal(fine[:, :plain.shape[1]], plain)
+    layout = state_layout("state")
+    np.testing.assert_allclose(fine[:, -6:-3], np.tanh(plain[:, layout.target_rel] / 0.1), rtol=1e-6)
+    assert np.all(np.abs(fine[:, -6:]) < 1.0)
+    actions = np.zeros((8, 6), np.float32)
+    policy, _ = fit(states, actions, epochs=2, fine_features=True)
+    settings = _settings("bc", "SkyGrip-Align-v0", "heading", (256, 256), {}, fine_features=True)
+    assert settings["obs_dim"] == fine.shape[1] and settings["fine_features"] is True
+    save_policy(tmp_path / "policy.pt", policy, settings)
+    agent = TorchPolicyAgent(tmp_path / "policy.pt")
+    import torch
+
+    with torch.no_grad():
+        expected = policy(torch.as_tensor(fine[:1]))[0].numpy()
+    np.testing.assert_allclose(agent.act(states[0]), expected, rtol=1e-6)
