@@ -9,14 +9,20 @@ teacher, round ``r`` flies the student with probability ``1 - beta ** r``; the
 teacher labels every step either way, the labels are aggregated and the student
 refitted (warm-started from the last round).
 
-The network (:func:`CNNPolicy`, ~0.13 M parameters): the image, averaged down to
-60 x 80, RGB and depth as four channels, through three convolutions; a spatial
-softmax turns each of the 32 feature maps into a keypoint (expected x and y), the
-depth there and how strongly it fired (Levine et al., 2016); with the
-normalized heading-frame state they go through a 256-256 MLP to the tanh action
-head, and to an auxiliary head that predicts the privileged target (target - EE
-and the facing normal, heading frame) during training only: a perception signal
-the action labels alone give slowly. The student is stateless (one frame, plus the
+The network (:func:`CNNPolicy`) has two parts. *Perception*: the image, averaged
+down to 60 x 80, RGB and depth as four channels, through three convolutions; a
+spatial softmax turns each of the 32 feature maps into a keypoint (expected x and
+y), the depth there and how strongly it fired (Levine et al., 2016); with the
+normalized heading-frame state they go through a 256-256 MLP to an estimate of the
+target (target - EE and the facing normal, heading frame), regressed on the
+privileged target. *Control*: a 256-256 MLP from the state and a target to the
+tanh action, regressed on the teacher's labels with the privileged target (plus a
+little noise) as its input. Running, control takes perception's estimate. Both are
+fitted on the frames of every round, so perception learns the views the student's
+own flight produces. (A first version with one head on shared features, trained
+end to end on the actions, got worse as the student took over: on Align its
+flown episodes went 30/30, 30/30, 25/30, 17/30, 13/30 successful over rounds 0-4,
+with 0, 0, 5, 8, 11 contacts.) The student is stateless (one frame, plus the
 previous action that the state carries).
 
 Runs: ``train.py --algo student --env SkyGrip-Align-v0`` writes
@@ -44,7 +50,9 @@ IMAGE_SIZE = (60, 80)
 DEPTH_SCALE = 2.0
 _STATE = state_layout("rgbd")
 _AUX = slice(state_layout("state").target_rel.start, state_layout("state").target_normal.stop)
-_DEFAULTS = dict(steps_per_round=600, batch_size=128, learning_rate=1e-3, weight_decay=1e-5, aux_weight=1.0)
+_VEL = _STATE.uav_vel
+_DEFAULTS = dict(steps_per_round=600, batch_size=128, control_steps_per_round=3000, control_batch_size=512,
+                 learning_rate=1e-3, weight_decay=1e-5, target_noise=[0.005, 0.02])
 
 
 def _torch():
@@ -86,9 +94,22 @@ def _aux_target(privileged: np.ndarray) -> np.ndarray:
 
 def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, channels: int = 32,  # noqa: N802
               hidden=(256, 256)):
-    """The student network (module docstring); ``forward(rgb, depth, state) -> (action, aux)``."""
+    """The student network (module docstring): ``forward(rgb, depth, state) -> (action, target)``.
+
+    ``perceive(rgb, depth, state)`` is the CNN's estimate of the target (target - EE and the
+    facing normal, heading frame); ``control(state, target)`` the MLP from the state and that
+    estimate to the action. Training feeds ``control`` the privileged target (the teacher's,
+    with a little noise); running, the student feeds it its own estimate.
+    """
     torch = _torch()
     nn = torch.nn
+
+    def mlp(width, out):
+        layers = []
+        for size in hidden:
+            layers += [nn.Linear(width, size), nn.ReLU()]
+            width = size
+        return nn.Sequential(*layers, nn.Linear(width, out))
 
     class _Student(nn.Module):
         def __init__(self):
@@ -99,13 +120,8 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
                 nn.Conv2d(c // 2, c, 3, stride=2, padding=1), nn.ReLU(),
                 nn.Conv2d(c, c, 3, stride=1, padding=1))
             self.softmax_temperature = nn.Parameter(torch.ones(1))
-            layers, width = [], 4 * c + state_dim
-            for size in hidden:
-                layers += [nn.Linear(width, size), nn.ReLU()]
-                width = size
-            self.trunk = nn.Sequential(*layers)
-            self.action = nn.Linear(width, act_dim)
-            self.aux = nn.Linear(width, aux_dim)
+            self.perception = mlp(4 * c + state_dim, aux_dim)
+            self.controller = mlp(state_dim + aux_dim + 6, act_dim)
             self.register_buffer("state_mean", torch.zeros(state_dim))
             self.register_buffer("state_std", torch.ones(state_dim))
             self.register_buffer("aux_mean", torch.zeros(aux_dim))
@@ -128,10 +144,23 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
             strength = flat.amax(-1, keepdim=True)
             return torch.cat([kx, ky, kd, strength], dim=-1).reshape(b, 4 * c)
 
+        def _state(self, state):
+            return (state - self.state_mean) / self.state_std
+
+        def perceive(self, rgb, depth, state):
+            z = torch.cat([self.features(rgb, depth), self._state(state)], dim=-1)
+            return self.perception(z) * self.aux_std + self.aux_mean
+
+        def control(self, state, target):
+            # The last centimetres and cm/s stay visible next to the metre-scale normalization
+            # (as imitation.FINE_FEATURES does for the state policies).
+            fine = torch.cat([torch.tanh(target[:, 0:3] / 0.1), torch.tanh(state[:, _VEL] / 0.2)], dim=-1)
+            z = torch.cat([self._state(state), (target - self.aux_mean) / self.aux_std, fine], dim=-1)
+            return torch.tanh(self.controller(z))
+
         def forward(self, rgb, depth, state):
-            z = torch.cat([self.features(rgb, depth), (state - self.state_mean) / self.state_std], dim=-1)
-            z = self.trunk(z)
-            return torch.tanh(self.action(z)), self.aux(z) * self.aux_std + self.aux_mean
+            target = self.perceive(rgb, depth, state)
+            return self.control(state, target), target
 
     return _Student()
 
@@ -191,34 +220,48 @@ class _Buffer:
                 np.stack(self.aux))
 
 
-def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: int, learning_rate: float,
-         weight_decay: float, aux_weight: float, optimizer=None):
-    """``steps_per_round`` Adam steps on minibatches drawn from the aggregate (a fixed budget per
-    round, however large the aggregate grows); returns (optimizer, mean action loss, mean aux loss
-    over the round's last tenth)."""
+def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: int,
+         control_steps_per_round: int, control_batch_size: int, learning_rate: float, weight_decay: float,
+         target_noise=(0.005, 0.02), optimizers=None):
+    """One round's fitting on the aggregate: ``steps_per_round`` Adam steps of the perception (CNN ->
+    target, on minibatches of frames) and ``control_steps_per_round`` of the controller (state +
+    privileged target with N(0, target_noise) noise (m on target - EE, unit on the normal) ->
+    the teacher's action). Returns (optimizers, action loss, target loss), the losses the means
+    of the last tenth of each, the target loss in units of the target's spread."""
     torch = _torch()
     torch.manual_seed(seed)
     rgb, depth, state, label, aux = (torch.as_tensor(a) for a in data.arrays())
-    if optimizer is None:
-        optimizer = torch.optim.Adam(policy.parameters(), lr=learning_rate, weight_decay=weight_decay)
+    if optimizers is None:
+        perception = [p for n, p in policy.named_parameters() if not n.startswith("controller.")]
+        adam = dict(lr=learning_rate, weight_decay=weight_decay)
+        optimizers = (torch.optim.Adam(perception, **adam),
+                      torch.optim.Adam(policy.controller.parameters(), **adam))
+    seeing, steering = optimizers
     generator = torch.Generator().manual_seed(seed)
     policy.train()
-    tail = max(1, steps_per_round // 10)
-    action_losses, aux_losses = [], []
+    n = len(label)
+    aux_losses, action_losses = [], []
     for step in range(steps_per_round):
-        idx = torch.randint(len(label), (min(batch_size, len(label)),), generator=generator)
-        action, predicted = policy(rgb[idx], depth[idx], state[idx])
-        action_loss = torch.mean((action - label[idx]) ** 2)
-        aux_loss = torch.mean(((predicted - aux[idx]) / policy.aux_std) ** 2)
-        loss = action_loss + aux_weight * aux_loss
-        optimizer.zero_grad()
+        idx = torch.randint(n, (min(batch_size, n),), generator=generator)
+        predicted = policy.perceive(rgb[idx], depth[idx], state[idx])
+        loss = torch.mean(((predicted - aux[idx]) / policy.aux_std) ** 2)
+        seeing.zero_grad()
         loss.backward()
-        optimizer.step()
-        if step >= steps_per_round - tail:
-            action_losses.append(float(action_loss.detach()))
-            aux_losses.append(float(aux_loss.detach()))
+        seeing.step()
+        if step >= steps_per_round - max(1, steps_per_round // 10):
+            aux_losses.append(float(loss.detach()))
+    noise = torch.tensor([target_noise[0]] * 3 + [target_noise[1]] * 3, dtype=torch.float32)
+    for step in range(control_steps_per_round):
+        idx = torch.randint(n, (min(control_batch_size, n),), generator=generator)
+        target = aux[idx] + noise * torch.randn(len(idx), 6, generator=generator)
+        loss = torch.mean((policy.control(state[idx], target) - label[idx]) ** 2)
+        steering.zero_grad()
+        loss.backward()
+        steering.step()
+        if step >= control_steps_per_round - max(1, control_steps_per_round // 10):
+            action_losses.append(float(loss.detach()))
     policy.eval()
-    return optimizer, float(np.mean(action_losses)), float(np.mean(aux_losses))
+    return optimizers, float(np.mean(action_losses or [np.nan])), float(np.mean(aux_losses or [np.nan]))
 
 
 def _rollouts(env: gym.Env, teacher, student: StudentAgent | None, beta: float, episodes: int, seed: int,
@@ -280,7 +323,7 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
     policy = CNNPolicy()
-    data, log, optimizer, student = _Buffer(), [], None, None
+    data, log, optimizers, student = _Buffer(), [], None, None
     start = time.perf_counter()
     for r in range(rounds):
         share = 1.0 if student is None else beta ** r
@@ -295,8 +338,8 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
             policy.aux_mean.copy_(torch.as_tensor(aux.mean(0)))
             policy.aux_std.copy_(torch.as_tensor(aux.std(0)).clamp_min(1e-2))
         fitted = time.perf_counter()
-        optimizer, action_loss, aux_loss = _fit(policy, data, seed=seed + r, optimizer=optimizer,
-                                                **options)
+        optimizers, action_loss, aux_loss = _fit(policy, data, seed=seed + r, optimizers=optimizers,
+                                                 **options)
         fitted = time.perf_counter() - fitted
         student = StudentAgent(policy=policy)
         log.append({"round": r, "samples": len(data), "episodes": episodes_per_round, "expert_share": share,

@@ -98,14 +98,16 @@ def test_fitting_lowers_the_loss_on_the_teachers_steps():
             break
     torch.manual_seed(0)
     policy = CNNPolicy()
-    options = dict(batch_size=32, learning_rate=1e-3, weight_decay=0.0, aux_weight=1.0)
-    _, first, first_aux = _fit(policy, data, seed=0, steps_per_round=1, **options)
-    _, last, last_aux = _fit(policy, data, seed=0, steps_per_round=150, **options)
+    options = dict(batch_size=32, control_batch_size=64, learning_rate=1e-3, weight_decay=0.0)
+    _, first, first_aux = _fit(policy, data, seed=0, steps_per_round=1, control_steps_per_round=1, **options)
+    _, last, last_aux = _fit(policy, data, seed=0, steps_per_round=150, control_steps_per_round=300,
+                             **options)
     assert last < 0.5 * first and last_aux < first_aux
 
 
 def test_student_run_folder_loads_and_evaluate_py_scores_it(tmp_path):
-    run = train_student("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, steps_per_round=3, out=tmp_path)
+    run = train_student("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, steps_per_round=3,
+                        control_steps_per_round=3, out=tmp_path)
     config = yaml.safe_load((run / "config.yml").read_text())
     assert config["policy"] == "cnn" and config["obs_mode"] == "rgbd"
     assert [r["round"] for r in config["round_log"]] == [0, 1]
