@@ -156,7 +156,7 @@ class ExpertAgent:
         arm_q, ee = state[layout.arm_q], state[layout.ee_pos]
         x = self._observe_motion(state)
         self._target = self._observe_target(obs, state) if target is None else target
-        mode = self._fsm.step(self._guidance.fsm_inputs(self._t, self._target, p, v, ee))
+        mode = self._fsm.step(self._guidance.fsm_inputs(self._t, self._target, p, v, ee, quat))
         self._set_barrier(mode, p, arm_q)
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
         ref_pos, ref_vel = self._guidance.reference(mode, p, goal_pos)

@@ -12,7 +12,8 @@ one transition per call)::
               search_timeout passed (once)                 -> SEARCH (flag set)
     APPROACH  too close | target lost | approach_timeout   -> RECOVER
               uav_to_standoff < approach_tol and
-              uav_speed < v_tol                            -> ALIGN
+              uav_speed < v_tol and
+              heading_error < align_heading_tol            -> ALIGN
     ALIGN     too close | target lost                      -> RECOVER
               ee_error > align_recover_tol | align_timeout -> RECOVER
               ee_error < hold_tol                          -> HOLD
@@ -107,6 +108,9 @@ class FSMConfig:
     hold_exit_tol: float = 0.05  # m, EE error to leave HOLD (>= hold_tol)
     done_exit_tol: float = 0.10  # m, EE error to leave DONE (>= hold_exit_tol)
     align_recover_tol: float = 0.30  # m, EE error in ALIGN that aborts to RECOVER
+    # rad, heading error (facing the flower) to start ALIGN: the arm reaches in the body's y-z
+    # plane, so reaching while turned away moves the end-effector along the flower's normal.
+    align_heading_tol: float = math.pi
     hold_duration: float = 2.0  # s in HOLD before DONE
     min_body_clearance: float = 0.06  # m, UAV body to flower surface
     min_ee_clearance: float = 0.015  # m, EE to flower surface
@@ -124,6 +128,7 @@ class FSMConfig:
         bounds = {
             "min_confidence": (0.0, 1.0),
             **dict.fromkeys(("approach_tol", "v_tol", "hold_tol", "hold_duration"), positive_finite),
+            "align_heading_tol": (above(0.0), math.pi),
             **dict.fromkeys(("lost_timeout", "min_body_clearance", "min_ee_clearance", "clearance_margin"),
                             finite),
             **dict.fromkeys(("search_timeout", "approach_timeout", "align_timeout", "recover_min_time"),
@@ -161,6 +166,7 @@ class FSMInputs:
         uav_speed: UAV speed, m/s.
         body_clearance: UAV body (rotors included) to the flower surface, m.
         ee_clearance: EE to the flower surface, m.
+        heading_error: |heading - the heading facing the flower|, rad (0 when unknown).
     """
 
     t: float
@@ -172,6 +178,7 @@ class FSMInputs:
     uav_speed: float = 0.0
     body_clearance: float = math.inf
     ee_clearance: float = math.inf
+    heading_error: float = 0.0
 
     def __post_init__(self) -> None:
         with errors_as(FSMInputError):
@@ -179,7 +186,7 @@ class FSMInputs:
             check_bool("FSMInputs.target_known", self.target_known)
             check_range("FSMInputs.target_confidence", self.target_confidence, 0.0, 1.0)
             for name in ("time_since_seen", "ee_error", "uav_to_standoff", "uav_speed", "body_clearance",
-                         "ee_clearance"):
+                         "ee_clearance", "heading_error"):
                 check_range(f"FSMInputs.{name}", getattr(self, name), 0.0, math.inf)  # inf: unknown
 
 
@@ -288,8 +295,9 @@ def transition(state: FSMState, inputs: FSMInputs, config: FSMConfig) -> FSMStat
     if mode is Mode.APPROACH:
         if elapsed >= c.approach_timeout:
             return _enter(state, Mode.RECOVER, t, "approach_timeout passed")
-        if i.uav_to_standoff < c.approach_tol and i.uav_speed < c.v_tol:
-            return _enter(state, Mode.ALIGN, t, "at standoff and slow")
+        facing = i.heading_error < c.align_heading_tol
+        if i.uav_to_standoff < c.approach_tol and i.uav_speed < c.v_tol and facing:
+            return _enter(state, Mode.ALIGN, t, "at standoff, slow and facing the flower")
         return state
 
     if mode is Mode.ALIGN:

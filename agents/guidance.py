@@ -73,6 +73,11 @@ class Standoff:
         return self.uav + distance * self.normal
 
 
+def _wrap(angle: float) -> float:
+    """``angle`` (rad) into [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
 class Guidance:
     """Goal and reference for MPPI per FSM mode, and the FSM's measured inputs.
 
@@ -116,9 +121,10 @@ class Guidance:
 
     # ------------------------------------------------------------------ FSM inputs
     def fsm_inputs(self, t: float, target: Target | None, p: np.ndarray, v: np.ndarray,
-                   ee: np.ndarray) -> FSMInputs:
+                   ee: np.ndarray, quat: np.ndarray | None = None) -> FSMInputs:
         """The FSM's inputs at time ``t`` (s) from the UAV position ``p`` (m), velocity ``v``
-        (m/s) and end-effector position ``ee`` (m), world frame."""
+        (m/s), end-effector position ``ee`` (m), world frame, and attitude ``quat`` (wxyz; None:
+        heading error 0)."""
         if target is None:
             return FSMInputs(t=t, uav_speed=float(np.linalg.norm(v)))
         s = self.settings
@@ -137,6 +143,7 @@ class Guidance:
             uav_speed=float(np.linalg.norm(v)),
             body_clearance=self._clearance(p, flower_point, target.normal),
             ee_clearance=self._clearance(ee, flower_point, target.normal),
+            heading_error=0.0 if quat is None else abs(_wrap(yaw_of_quat(quat) - standoff.yaw)),
         )
 
     def _clearance(self, point: np.ndarray, flower_point: np.ndarray, normal: np.ndarray) -> float:

@@ -11,6 +11,7 @@ applies it::
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
@@ -40,7 +41,9 @@ class ExpertSettings:
     mppi: MPPISettings = field(default_factory=MPPISettings)
     # ALIGN starts at the pre-standoff point, approach_offset (+ arm) away from the target.
     # RECOVER at 2 cm of end-effector clearance: the plate's edges reach ~0.5 cm further.
-    fsm: FSMConfig = field(default_factory=lambda: FSMConfig(align_recover_tol=0.6, min_ee_clearance=0.02))
+    # ALIGN only within 10 deg of facing the flower (the arm reaches in the body's y-z plane).
+    fsm: FSMConfig = field(default_factory=lambda: FSMConfig(align_recover_tol=0.6, min_ee_clearance=0.02,
+                                                             align_heading_tol=math.radians(10.0)))
     free_space_target: bool = False  # Hover: no flower behind the target, no clearance checks
     # (position (m), unit normal) of a target known in advance (Hover's), used when the
     # observation holds none (obs_mode="rgbd"); None: perceive it.

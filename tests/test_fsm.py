@@ -121,6 +121,23 @@ def test_approach_timeout():
     assert s.mode is Mode.RECOVER and "approach_timeout" in s.reason
 
 
+def test_align_waits_until_the_vehicle_faces_the_flower():
+    """The arm reaches in the body's y-z plane: turned away, its reach moves the end-effector
+    along the flower's normal, so ALIGN starts only within align_heading_tol of facing it."""
+    cfg = FSMConfig(align_heading_tol=math.radians(10.0))
+    arrived = dict(uav_to_standoff=0.0, uav_speed=0.0)
+    turned = step(at(Mode.APPROACH), seen(1.0, heading_error=math.radians(16.0), **arrived), cfg)
+    assert turned.mode is Mode.APPROACH
+    facing = step(at(Mode.APPROACH), seen(1.0, heading_error=math.radians(9.0), **arrived), cfg)
+    assert facing.mode is Mode.ALIGN and "facing" in facing.reason
+    ungated = step(at(Mode.APPROACH), seen(1.0, heading_error=3.0, **arrived))  # the default has no gate
+    assert ungated.mode is Mode.ALIGN
+    with pytest.raises(FSMConfigError):
+        FSMConfig(align_heading_tol=0.0)
+    with pytest.raises(FSMInputError):
+        seen(1.0, heading_error=-0.1)
+
+
 # --- ALIGN --------------------------------------------------------------
 
 
