@@ -179,7 +179,7 @@ def test_shipped_rl_policy_succeeds(env_id, needed):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("env_id", "name"), [("SkyGrip-Align-v0", "bc"), ("SkyGrip-Align-v0", "dagger"),
-                                              (HOVER, "dagger")])
+                                              (HOVER, "dagger"), (HOVER, "bc")])
 def test_shipped_imitation_policy_succeeds(env_id, name):
     """Shipped ``pretrained:bc|dagger``: >= 9 of 10 seeds (2000..2009) succeed, no contact."""
     assert name in pretrained.available()[env_id], f"no {name} policy is shipped for {env_id}"
@@ -187,3 +187,16 @@ def test_shipped_imitation_policy_succeeds(env_id, name):
     failed = [r["seed"] for r in run.results if not r["success"]]
     assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:{name} failed on seeds {failed}"
     assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
+
+
+@pytest.mark.slow
+def test_shipped_student_flies_from_the_camera():
+    """Shipped ``pretrained:student`` (Align, rgbd only): >= 7 of 10 seeds (2000..2009) succeed (76% on
+    the report seeds, 9 of these 10 when shipped); it refuses state observations."""
+    assert "student" in pretrained.available()["SkyGrip-Align-v0"]
+    run = evaluate("SkyGrip-Align-v0", "pretrained:student", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0],
+                   env_kwargs={"obs_mode": "rgbd"}, workers=1)
+    failed = [r["seed"] for r in run.results if not r["success"]]
+    assert len(HOVER_SEEDS) - len(failed) >= 7, f"pretrained:student failed on seeds {failed}"
+    with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
+        evaluate("SkyGrip-Align-v0", "pretrained:student", episodes=1, seed=0, workers=1)
