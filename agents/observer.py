@@ -5,7 +5,11 @@ measured velocity. Each step the observer replays the last step on the model
 (:class:`~skygrip_agents.quad_model.QuadModel`, with the current estimate
 applied) and low-pass filters the force that explains the miss::
 
-    f <- f + gain * m (v_measured - v_predicted) / dt,    |f| <= max_force
+    f <- f + g_k * m (v_measured - v_predicted) / dt,    |f| <= max_force
+
+with ``g_k = max(gain, 1 / k)`` at the k-th step after a reset: the running mean of the
+misses until that reaches the steady ``gain``, so a push present from the first step
+is in the estimate at once instead of after ~1 / gain steps.
 
 World frame, N. The estimate goes to MPPI's model (``MPPI.external_force``), so
 the plans lean into the wind instead of trailing it. The model also needs the
