@@ -28,11 +28,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     parser.add_argument("--agent", default="expert", help="expert (default) or any evaluate.py agent name")
+    parser.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     args = parser.parse_args(argv)
     with cli.exit_on_error():
         kwargs = cli.parse_env_kwargs(args.env_kwargs)
         dataset = collect_demos(args.env, args.episodes, args.dataset_id, seed=args.seed, env_kwargs=kwargs,
-                                agent=args.agent, progress=True)
+                                agent=args.agent, progress=not args.no_progress)
     print(f"wrote {args.dataset_id}: {dataset.total_episodes} episodes, {dataset.total_steps} steps")
     return 0
 
