@@ -62,6 +62,8 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--epochs", type=cli.positive_int,
                    help="bc / dagger: epochs per fit (60)")
     p.add_argument("--rounds", type=cli.positive_int, help="dagger: rounds (6); student: rounds (8)")
+    p.add_argument("--beta", type=float, help="dagger / student: the expert flies round r with probability "
+                   "beta ** r (0.5)")
     p.add_argument("--fine-features", action="store_true",
                    help="bc / dagger: also feed tanh(target_rel / 0.1 m) and tanh(uav_vel / 0.2 m/s)")
     p.add_argument("--episodes-per-round", type=cli.positive_int,
@@ -82,14 +84,16 @@ def _imitation(args) -> Path:
         if args.epochs is not None:
             raise ConfigError("--epochs is for bc and dagger; the student fits a fixed number of "
                               "steps per round")
-        options = {k: v for k, v in (("rounds", args.rounds), ("episodes_per_round", args.episodes_per_round))
-                   if v is not None}
+        options = {k: v for k, v in (("rounds", args.rounds), ("episodes_per_round", args.episodes_per_round),
+                                     ("beta", args.beta)) if v is not None}
         return train_student(args.env, seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
                              progress=not args.no_progress, **options)
     args.epochs = 60 if args.epochs is None else args.epochs
     args.rounds = 6 if args.rounds is None else args.rounds
     args.episodes_per_round = 40 if args.episodes_per_round is None else args.episodes_per_round
     if args.algo == "bc":
+        if args.beta is not None:
+            raise ConfigError("--beta is for dagger and student")
         if not args.dataset:
             raise ConfigError("--algo bc needs --dataset ID (record one with scripts/collect_demos.py)")
         if kwargs:
@@ -97,6 +101,7 @@ def _imitation(args) -> Path:
         return train_bc(args.env, args.dataset, seed=args.seed, out=args.out, record=vars(args),
                         epochs=args.epochs, fine_features=args.fine_features)
     return train_dagger(args.env, rounds=args.rounds, episodes_per_round=args.episodes_per_round,
+                        beta=0.5 if args.beta is None else args.beta,
                         seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
                         progress=not args.no_progress, epochs=args.epochs, fine_features=args.fine_features)
 

@@ -25,7 +25,7 @@ from skygrip_agents.training import algo_class
 from skygrip_env import ConfigError
 
 _FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "eval_freq", "eval_episodes", "her",
-          "dataset", "rounds", "episodes_per_round", "epochs", "fine_features")
+          "dataset", "rounds", "episodes_per_round", "epochs", "fine_features", "beta")
 _IMITATION_DEFAULTS = {"epochs": 60, "rounds": 6, "episodes_per_round": 40}
 
 

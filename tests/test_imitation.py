@@ -154,3 +154,13 @@ def test_fine_features_widen_the_input_and_round_trip(tmp_path):
     with torch.no_grad():
         expected = policy(torch.as_tensor(fine[:1]))[0].numpy()
     np.testing.assert_allclose(agent.act(states[0]), expected, rtol=1e-6)
+
+
+def test_train_py_beta_is_for_dagger(tmp_path):
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "bc", "--env",
+                           "SkyGrip-Align-v0", "--dataset", "x", "--beta", "0.7", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "--beta is for dagger and student" in proc.stderr, proc.stderr
+    run = train_dagger("SkyGrip-Hover-v0", rounds=2, episodes_per_round=1, beta=0.8, out=tmp_path, epochs=1)
+    log = yaml.safe_load((run / "config.yml").read_text())["round_log"]
+    assert log[1]["expert_share"] == pytest.approx(0.8)
