@@ -4,7 +4,8 @@
         [--env-kwargs obs_mode=goal] [--her] [--hyperparams hyperparams/ppo.yml] [--out runs]
         [--resume runs/ppo/SkyGrip-Align-v0_1] [--no-progress]
     python train.py --algo bc --env SkyGrip-Align-v0 --dataset skygrip/align/expert-v0 [--epochs 60]
-    python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40]
+    python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40] [--beta 0.5]
+        [--fine-features]
     python train.py --algo student --env SkyGrip-Align-v0 [--rounds 8] [--episodes-per-round 30]
 
 ``bc`` and ``dagger`` (plain torch, state observations, :mod:`skygrip_agents.imitation`)
