@@ -179,8 +179,8 @@ def test_shipped_rl_policy_succeeds(env_id, needed):
 
 @pytest.mark.slow
 @pytest.mark.parametrize(("env_id", "name"), [("SkyGrip-Align-v0", "bc"), ("SkyGrip-Align-v0", "dagger"),
-                                              (HOVER, "dagger"), (HOVER, "bc"),
-                                              ("SkyGrip-Approach-v0", "bc")])
+                                              (HOVER, "dagger"), (HOVER, "bc"), ("SkyGrip-Approach-v0", "bc"),
+                                              ("SkyGrip-Approach-v0", "dagger")])
 def test_shipped_imitation_policy_succeeds(env_id, name):
     """Shipped ``pretrained:bc|dagger``: >= 9 of 10 seeds (2000..2009) succeed, no contact."""
     assert name in pretrained.available()[env_id], f"no {name} policy is shipped for {env_id}"
