@@ -26,7 +26,7 @@ import numpy as np
 
 from skygrip_agents.fsm import FSMInputs, Mode
 from skygrip_agents.settings import ExpertSettings
-from skygrip_env import facing_yaw, standoff_uav_pos, yaw_of_quat
+from skygrip_env import facing_yaw, standoff_uav_pos, wrap_angle, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
 __all__ = ["Guidance", "Standoff", "Target"]
@@ -72,10 +72,6 @@ class Standoff:
         """The point ``distance`` (m) out from the standoff along the normal."""
         return self.uav + distance * self.normal
 
-
-def _wrap(angle: float) -> float:
-    """``angle`` (rad) into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 class Guidance:
@@ -143,7 +139,7 @@ class Guidance:
             uav_speed=float(np.linalg.norm(v)),
             body_clearance=self._clearance(p, flower_point, target.normal),
             ee_clearance=self._clearance(ee, flower_point, target.normal),
-            heading_error=0.0 if quat is None else abs(_wrap(yaw_of_quat(quat) - standoff.yaw)),
+            heading_error=0.0 if quat is None else abs(wrap_angle(yaw_of_quat(quat) - standoff.yaw)),
         )
 
     def _clearance(self, point: np.ndarray, flower_point: np.ndarray, normal: np.ndarray) -> float:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from skygrip_agents.validation import FINITE, errors_as
-from skygrip_env import SkyGripError, check_range, quat_to_mat, robot_spec
+from skygrip_env import SkyGripError, check_range, quat_to_mat, robot_spec, wrap_angle
 
 __all__ = [
     "IKError",
@@ -69,10 +69,6 @@ class IKResult:
     reachable: bool
     residual: np.ndarray
 
-
-def _wrap(angle: float) -> float:
-    """Angle wrapped to [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _in_limits(q: float) -> bool:
@@ -124,8 +120,8 @@ def _exact_solutions(u: float, w: float) -> list[tuple[float, float]]:
     theta = math.atan2(u, w)
     solutions = []
     for phi in (phi_mag, -phi_mag):
-        q1 = _wrap(theta - math.atan2(_L2 * math.sin(phi), _L1 + _L2 * math.cos(phi)))
-        solutions.append((q1, _wrap(phi - _GAMMA)))
+        q1 = wrap_angle(theta - math.atan2(_L2 * math.sin(phi), _L1 + _L2 * math.cos(phi)))
+        solutions.append((q1, wrap_angle(phi - _GAMMA)))
     return solutions
 
 
@@ -141,17 +137,17 @@ def _boundary_candidates(u: float, w: float) -> list[tuple[float, float]]:
     candidates = [(a, b) for a in (_Q_LO, _Q_HI) for b in (_Q_LO, _Q_HI)]
     theta = math.atan2(u, w)
     # q2 fixed (edges, and the singular stretched / folded arm): best q1 on the circle.
-    for q2 in (_Q_LO, _Q_HI, _wrap(-_GAMMA), _wrap(math.pi - _GAMMA)):
+    for q2 in (_Q_LO, _Q_HI, wrap_angle(-_GAMMA), wrap_angle(math.pi - _GAMMA)):
         if not _in_limits(q2):
             continue
         phi = q2 + _GAMMA
-        q1 = _wrap(theta - math.atan2(_L2 * math.sin(phi), _L1 + _L2 * math.cos(phi)))
+        q1 = wrap_angle(theta - math.atan2(_L2 * math.sin(phi), _L1 + _L2 * math.cos(phi)))
         if _in_limits(q1):
             candidates.append((q1, q2))
     # q1 fixed (edges): link 2 points from the elbow at the target.
     for q1 in (_Q_LO, _Q_HI):
         phi_t = math.atan2(u - _L1 * math.sin(q1), w - _L1 * math.cos(q1))
-        q2 = _wrap(phi_t - q1 - _GAMMA)
+        q2 = wrap_angle(phi_t - q1 - _GAMMA)
         if _in_limits(q2):
             candidates.append((q1, q2))
     return candidates

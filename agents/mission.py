@@ -31,7 +31,15 @@ from skygrip_agents.expert import ExpertAgent
 from skygrip_agents.guidance import Standoff, Target
 from skygrip_agents.route import LAYOUTS, RouteFollower, plan_route, route_length
 from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import ConfigError, check_choice, check_int, check_range, state_layout, yaw_of_quat
+from skygrip_env import (
+    ConfigError,
+    check_choice,
+    check_int,
+    check_range,
+    state_layout,
+    wrap_angle,
+    yaw_of_quat,
+)
 from skygrip_env import farm_layout as farm
 
 __all__ = ["MissionExpert", "MissionPhase", "MissionSettings"]
@@ -278,13 +286,13 @@ class MissionExpert:
 
     def _heading(self) -> float:
         """The heading reference: toward the route's heading at ``yaw_rate`` at most (rad)."""
-        step = _wrap(self._route_yaw - self._yaw_ref)
+        step = wrap_angle(self._route_yaw - self._yaw_ref)
         limit = self.mission.yaw_rate * self.control_dt
-        self._yaw_ref = _wrap(self._yaw_ref + min(max(step, -limit), limit))
+        self._yaw_ref = wrap_angle(self._yaw_ref + min(max(step, -limit), limit))
         return self._yaw_ref
 
     def _heading_error(self) -> float:
-        return abs(_wrap(self._route_yaw - self._yaw))
+        return abs(wrap_angle(self._route_yaw - self._yaw))
 
     def _one_flower_obs(self, obs, state: np.ndarray, flower: KnownFlower):
         if self.obs_mode == "rgbd":
@@ -403,10 +411,6 @@ def _patrol(altitude: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
     ]
     return [(np.array([a, y, altitude]), np.array([b, y, altitude]), yaw) for y, yaw, a, b in legs]
 
-
-def _wrap(angle: float) -> float:
-    """``angle`` (rad) wrapped into [-pi, pi)."""
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def _unit(v) -> np.ndarray:

@@ -48,6 +48,7 @@ from skygrip_env.geometry import (
     pollination_point,
     quat_to_mat,
     standoff_uav_pos,
+    wrap_angle,
     yaw_of_quat,
     yaw_quat,
 )
@@ -93,7 +94,8 @@ __all__ = [
     # heading-frame observations (a wrapper for learned policies)
     "OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame",
     # geometry
-    "quat_to_mat", "yaw_of_quat", "yaw_quat", "facing_yaw", "standoff_uav_pos", "pollination_point",
+    "quat_to_mat", "yaw_of_quat", "yaw_quat", "wrap_angle", "facing_yaw", "standoff_uav_pos",
+    "pollination_point",
     # ground truth and scene control (tools and tests; agents see observations only)
     "FlowerPose", "EpisodeStart", "CameraRig", "place_camera", "flower_pollination_point", "flower_normal",
     "Renderer",

@@ -39,6 +39,11 @@ def yaw_of_quat(quat_wxyz: Sequence[float] | np.ndarray) -> float:
     return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
+def wrap_angle(angle: float) -> float:
+    """``angle`` (rad) into [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
 def yaw_quat(yaw: float, roll: float = 0.0, pitch: float = 0.0) -> np.ndarray:
     """Quaternion wxyz of the Z-Y-X (yaw, pitch, roll) Euler angles, rad."""
     cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
