@@ -39,7 +39,8 @@ def _torch():
     try:
         import torch
     except ImportError as exc:
-        raise ConfigError("BC and DAgger need torch (pip install 'skygrip[train]')") from exc
+        raise ConfigError("BC, DAgger and the camera-only student need torch "
+                          "(pip install 'skygrip[train]')") from exc
     return torch
 
 

@@ -40,6 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
+from skygrip_agents.imitation import FINE_FEATURES, _torch, _write_run, load_policy
 from skygrip_env import ConfigError, privileged_state, state_layout, to_heading_frame
 
 __all__ = ["IMAGE_SIZE", "CNNPolicy", "StudentAgent", "preprocess", "train_student"]
@@ -51,16 +52,9 @@ DEPTH_SCALE = 2.0
 _STATE = state_layout("rgbd")
 _AUX = slice(state_layout("state").target_rel.start, state_layout("state").target_normal.stop)
 _VEL = _STATE.uav_vel
+_FINE = dict(FINE_FEATURES)  # field -> scale of the squashed copies (m, m/s)
 _DEFAULTS = dict(steps_per_round=600, batch_size=128, control_steps_per_round=3000, control_batch_size=512,
                  learning_rate=1e-3, weight_decay=1e-5, target_noise=[0.005, 0.02])
-
-
-def _torch():
-    try:
-        import torch
-    except ImportError as exc:
-        raise ConfigError("the camera-only student needs torch (pip install 'skygrip[train]')") from exc
-    return torch
 
 
 def preprocess(obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -154,7 +148,8 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
         def control(self, state, target):
             # The last centimetres and cm/s stay visible next to the metre-scale normalization
             # (as imitation.FINE_FEATURES does for the state policies).
-            fine = torch.cat([torch.tanh(target[:, 0:3] / 0.1), torch.tanh(state[:, _VEL] / 0.2)], dim=-1)
+            fine = torch.cat([torch.tanh(target[:, 0:3] / _FINE["target_rel"]),
+                              torch.tanh(state[:, _VEL] / _FINE["uav_vel"])], dim=-1)
             z = torch.cat([self._state(state), (target - self.aux_mean) / self.aux_std, fine], dim=-1)
             return torch.tanh(self.controller(z))
 
@@ -175,8 +170,6 @@ class StudentAgent:
     def __init__(self, path: Path | str | None = None, *, policy=None, settings: dict | None = None) -> None:
         torch = _torch()
         if policy is None:
-            from skygrip_agents.imitation import load_policy
-
             policy, settings = load_policy(Path(path))
             torch.set_num_threads(1)
         self.policy, self.settings = policy.eval(), dict(settings or {})
@@ -292,7 +285,6 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
     """DAgger of the camera-only student with the state expert as the privileged teacher; returns the
     run folder ``<out>/student/<env>_<n>/``. Round ``r`` uses seeds ``seed + 1000 r + i``."""
     from skygrip_agents import ExpertAgent
-    from skygrip_agents.imitation import save_policy
     from skygrip_agents.settings import settings_for_env
     from skygrip_agents.training import REPORT_SEEDS, next_run_dir
 
@@ -358,14 +350,6 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
         "image_size": list(IMAGE_SIZE), "obs_dim": _STATE.size, "act_dim": 6, "rounds": rounds,
         "episodes_per_round": episodes_per_round, "beta": beta, "seed": seed, "env_kwargs": env_kwargs,
         "round_log": log, **options}
-    run = next_run_dir(Path(out), "student", env_id)
-    import yaml
-
-    save_policy(run / "policy.pt", policy, settings)
-    (run / "config.yml").write_text(yaml.safe_dump(settings))
     record = record or dict(algo="student", env=env_id, seed=seed, rounds=rounds,
                             episodes_per_round=episodes_per_round, beta=beta)
-    (run / "args.yml").write_text(yaml.safe_dump({k: str(v) if isinstance(v, Path) else v
-                                                  for k, v in record.items()}))
-    (run / "timing.yml").write_text(yaml.safe_dump({"wall_seconds": round(wall, 1), "samples": len(data)}))
-    return run
+    return _write_run(next_run_dir(Path(out), "student", env_id), policy, settings, record, wall, len(data))
