@@ -15,7 +15,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from skygrip_env import ConfigError, check_choice, check_obs_frame, heading_frame_obs
+from skygrip_env import ConfigError, check_choice, check_obs_frame, fine_features, heading_frame_obs
 
 __all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "AGENT_NAMES",
            "PERCEPTIONS", "make_pretrained"]
@@ -54,7 +54,8 @@ class SB3Agent:
     """A saved stable-baselines3 (or sb3-contrib ``tqc``) model, with the VecNormalize statistics beside it.
 
     If the ``config.yml`` beside the model (train.py's) says ``obs_frame: heading``,
-    observations go through :func:`skygrip_env.heading_frame_obs` first, as they
+    observations go through :func:`skygrip_env.heading_frame_obs` first, and with
+    ``fine_features: true`` then through :func:`skygrip_env.fine_features`, as they
     did in training (the env itself stays the default one).
 
     ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
@@ -88,7 +89,7 @@ class SB3Agent:
             raise ConfigError(f"agent sb3:{spec}: cannot load {path} as a {algo.upper()} model: "
                               f"{type(exc).__name__}: {exc}") from exc
         self.algo = algo.lower()
-        self.obs_frame = _obs_frame_of(Path(path))
+        self.obs_frame, self.fine_features = _obs_transforms_of(Path(path))
         self._normalize = None
         if stats is True:
             name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
@@ -123,25 +124,28 @@ class SB3Agent:
     def act(self, obs) -> np.ndarray:
         if self.obs_frame == "heading":
             obs = heading_frame_obs(obs, _obs_mode_of(obs))
+        if self.fine_features:
+            obs = fine_features(obs)
         if self._normalize is not None:
             obs = self._normalize.normalize_obs(obs)
         action, _ = self.model.predict(obs, deterministic=True)
         return action
 
 
-def _obs_frame_of(model_path: Path) -> str:
-    """``obs_frame`` of the run whose model is ``model_path`` (its ``config.yml``), else "world"."""
+def _obs_transforms_of(model_path: Path) -> tuple[str, bool]:
+    """``(obs_frame, fine_features)`` of the run whose model is ``model_path`` (its
+    ``config.yml``), else ``("world", False)``."""
     config = model_path.with_name("config.yml")
     if not config.is_file():
-        return "world"
+        return "world", False
     import yaml
 
     try:
         params = yaml.safe_load(config.read_text())
     except yaml.YAMLError as exc:
         raise ConfigError(f"cannot read {config}: {exc}") from exc
-    frame = params.get("obs_frame", "world") if isinstance(params, dict) else "world"
-    return check_obs_frame(str(frame))
+    params = params if isinstance(params, dict) else {}
+    return check_obs_frame(str(params.get("obs_frame", "world"))), bool(params.get("fine_features", False))
 
 
 def _obs_mode_of(obs) -> str:

@@ -28,6 +28,7 @@ import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_env import ConfigError, check_obs_frame, to_heading_frame
+from skygrip_env import fine_features as add_fine_features
 
 __all__ = ["MLPPolicy", "TorchPolicyAgent", "fit", "load_policy", "policy_agent", "save_policy", "train_bc",
            "train_dagger"]
@@ -67,28 +68,16 @@ def MLPPolicy(obs_dim: int, act_dim: int, hidden=(256, 256)):  # noqa: N802  (a 
     return _Policy()
 
 
-#: (field, scale) of the fine features: tanh(field / scale), appended when ``fine_features`` is on.
-FINE_FEATURES = (("target_rel", 0.1), ("uav_vel", 0.2))
-
-
 def _prepare(states: np.ndarray, obs_frame: str, fine_features: bool = False) -> np.ndarray:
-    """The policy's input: the state vectors in ``obs_frame``, and with ``fine_features`` also
-    ``tanh(target_rel / 0.1 m)`` and ``tanh(uav_vel / 0.2 m/s)``.
-
-    Why: on Approach the target is 1-4 m away at the start, so the normalization's scale
-    is metres, and the last centimetres that decide the hold are a few hundredths of a
-    standard deviation; the squashed copies keep them large near the target.
+    """The policy's input: the state vectors in ``obs_frame``, and with ``fine_features`` the
+    squashed copies of :func:`skygrip_env.fine_features` appended (``tanh(target_rel / 0.1 m)``,
+    ``tanh(uav_vel / 0.2 m/s)``: on Approach the normalization's scale is metres, and the
+    last centimetres that decide the hold would be a few hundredths of a standard deviation).
     """
     states = np.asarray(states, dtype=np.float32)
     if obs_frame == "heading":
         states = np.stack([to_heading_frame(s, "state") for s in states])
-    if fine_features:
-        from skygrip_env import state_layout
-
-        layout = state_layout("state")
-        extra = [np.tanh(states[:, getattr(layout, name)] / scale) for name, scale in FINE_FEATURES]
-        states = np.concatenate([states, *extra], axis=1).astype(np.float32)
-    return states
+    return add_fine_features(states) if fine_features else states
 
 
 def fit(states: np.ndarray, actions: np.ndarray, *, obs_frame: str = "heading", seed: int = 0,
@@ -196,8 +185,7 @@ def _settings(algo: str, env_id: str, obs_frame: str, hidden, extra: dict,
 
     size = state_layout("state").size
     if fine_features:
-        size += sum(getattr(state_layout("state"), name).stop - getattr(state_layout("state"), name).start
-                    for name, _ in FINE_FEATURES)
+        size = add_fine_features(np.zeros(size, np.float32)).size
     return {"algo": algo, "env": env_id, "obs_mode": "state", "obs_frame": obs_frame, "obs_dim": size,
             "fine_features": bool(fine_features), "act_dim": ACTION_DIM, "hidden": list(hidden), **extra}
 

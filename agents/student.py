@@ -40,8 +40,8 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_agents.imitation import FINE_FEATURES, _torch, _write_run, load_policy
-from skygrip_env import ConfigError, privileged_state, state_layout, to_heading_frame
+from skygrip_agents.imitation import _torch, _write_run, load_policy
+from skygrip_env import FINE_FEATURES, ConfigError, privileged_state, state_layout, to_heading_frame
 
 __all__ = ["IMAGE_SIZE", "CNNPolicy", "StudentAgent", "preprocess", "train_student"]
 
@@ -147,7 +147,7 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
 
         def control(self, state, target):
             # The last centimetres and cm/s stay visible next to the metre-scale normalization
-            # (as imitation.FINE_FEATURES does for the state policies).
+            # (as skygrip_env.FINE_FEATURES does for the state policies).
             fine = torch.cat([torch.tanh(target[:, 0:3] / _FINE["target_rel"]),
                               torch.tanh(state[:, _VEL] / _FINE["uav_vel"])], dim=-1)
             z = torch.cat([self._state(state), (target - self.aux_mean) / self.aux_std, fine], dim=-1)

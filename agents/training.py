@@ -6,9 +6,11 @@ first, then the id's overrides, then the caller's). Each run writes
 ``best_model.zip`` with ``vecnormalize.pkl`` (saved together at each new best, when
 observations are normalized), ``evaluations.npz``, ``config.yml`` (the merged
 hyperparameters) and ``args.yml``. ``obs_frame: heading`` in the hyperparameters
-wraps every env in :class:`skygrip_env.HeadingFrame` (the saved policy applies the
-same transform when evaluate.py loads it). The evaluation episodes during training start
-from seed ``seed + 10_000``, below the report seeds (100,000 up).
+wraps every env in :class:`skygrip_env.HeadingFrame` and ``fine_features: true``
+(``obs_mode="state"`` only) appends :class:`skygrip_env.FineFeatures` after it (the
+saved policy applies the same transforms when evaluate.py loads it). The evaluation
+episodes during training start from seed ``seed + 10_000``, below the report seeds
+(100,000 up).
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import gymnasium as gym
 import yaml
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_env import ConfigError, HeadingFrame, check_obs_frame
+from skygrip_env import ConfigError, check_obs_frame, wrap_observations
 
 __all__ = ["ALGOS", "HYPERPARAMS", "EVAL_SEED_OFFSET", "REPORT_SEEDS", "load_hyperparams", "next_run_dir",
            "build_model", "algo_class", "parse_policy_kwargs", "train"]
@@ -32,7 +34,7 @@ HYPERPARAMS = Path(__file__).resolve().parents[1] / "hyperparams"  # the reposit
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
 REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
 _RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
-             "obs_frame")
+             "obs_frame", "fine_features")
 
 
 def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> dict[str, Any]:
@@ -168,7 +170,15 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         raise ConfigError("--her needs --algo sac|td3|tqc and --env-kwargs obs_mode=goal")
 
     obs_frame = check_obs_frame(str(params.get("obs_frame", "world")))
-    wrapper = {"wrapper_class": HeadingFrame} if obs_frame == "heading" else {}
+    fine = params.get("fine_features", False)
+    if not isinstance(fine, bool):
+        raise ConfigError(f"fine_features={fine!r} in the hyperparameters must be true or false")
+    if fine and env_kwargs.get("obs_mode", "state") != "state":
+        raise ConfigError(f"fine_features: true needs obs_mode='state'; the recipe has "
+                          f"obs_mode={env_kwargs.get('obs_mode')!r}")
+    wrapper = {"wrapper_class": wrap_observations,
+               "wrapper_kwargs": {"obs_frame": obs_frame, "fine_features": fine}} \
+        if obs_frame == "heading" or fine else {}
     n_envs = int(params.get("n_envs", 1))
     vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
         if n_envs > 1 else {}
@@ -210,9 +220,20 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         callbacks[0].continue_from(run / "evaluations.npz")
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
+    import torch
+
+    threads = torch.get_num_threads()
+    if n_envs > 1:
+        # The envs' subprocesses fill the cores; a second torch thread then spin-waits
+        # beside them (measured: 40,960 PPO steps on Approach, 943 env steps/s with two
+        # threads, 1,293 with one, and 54 s of CPU against 20 s).
+        torch.set_num_threads(1)
     start, done = time.perf_counter(), model.num_timesteps
-    model.learn(total_timesteps=max(total - done, 0), callback=CallbackList(callbacks),
-                reset_num_timesteps=checkpoint is None, tb_log_name=algo)
+    try:
+        model.learn(total_timesteps=max(total - done, 0), callback=CallbackList(callbacks),
+                    reset_num_timesteps=checkpoint is None, tb_log_name=algo)
+    finally:
+        torch.set_num_threads(threads)
     wall = time.perf_counter() - start
     model.save(run / "model")
     if normalize:  # the final model's statistics, beside model.zip

@@ -29,4 +29,7 @@ SkyGrip-Align-v0:
 SkyGrip-Approach-v0:
   total_timesteps: 1500000
   obs_frame: heading
+  # The target starts 1-4 m away: squashed copies of target_rel and uav_vel
+  # (skygrip_env.FineFeatures) keep the last centimetres visible after normalization.
+  fine_features: true
   env_kwargs: {terminate_on_success: false}

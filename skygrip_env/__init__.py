@@ -37,11 +37,15 @@ from skygrip_env.errors import (
     check_range,
 )
 from skygrip_env.frames import (
+    FINE_FEATURES,
     OBS_FRAMES,
+    FineFeatures,
     HeadingFrame,
     check_obs_frame,
+    fine_features,
     heading_frame_obs,
     to_heading_frame,
+    wrap_observations,
 )
 from skygrip_env.geometry import (
     facing_yaw,
@@ -93,6 +97,7 @@ __all__ = [
     "ACTION_DIM", "StateLayout", "state_layout", "privileged_state",
     # heading-frame observations (a wrapper for learned policies)
     "OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame",
+    "FINE_FEATURES", "FineFeatures", "fine_features", "wrap_observations",
     # geometry
     "quat_to_mat", "yaw_of_quat", "yaw_quat", "wrap_angle", "facing_yaw", "standoff_uav_pos",
     "pollination_point",

@@ -19,6 +19,14 @@ untouched: :class:`HeadingFrame` is an ``ObservationWrapper`` for training, and 
 policy trained on it applies the same function at evaluation time
 (``SB3Agent`` reads ``obs_frame: heading`` from the run's ``config.yml``), so it is
 scored on the unchanged env.
+
+*Fine features* (:data:`FINE_FEATURES`, :class:`FineFeatures`) append squashed copies
+of the fields that decide the last centimetres, ``tanh(target_rel / 0.1 m)`` and
+``tanh(uav_vel / 0.2 m/s)``, to a state vector. On Approach the target starts 1-4 m
+away, so a running normalization's scale is metres and a 1 cm error is a few
+hundredths of a standard deviation; the squashed copies keep it near 0.1 (their slope
+is 1 / scale at zero). Imitation (``--fine-features``) and the RL recipes
+(``fine_features: true`` in ``hyperparams/``) use the same ones.
 """
 
 from __future__ import annotations
@@ -31,10 +39,14 @@ import numpy as np
 from skygrip_env.errors import ConfigError
 from skygrip_env.observation import state_layout
 
-__all__ = ["OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame"]
+__all__ = ["OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame",
+           "FINE_FEATURES", "FineFeatures", "fine_features", "wrap_observations"]
 
 OBS_FRAMES = ("world", "heading")
 _STATE_KEY = {"state": None, "goal": "observation", "rgbd": "state"}  # where the state vector lives
+
+#: (field, scale) of the fine features: tanh(field / scale), appended in this order.
+FINE_FEATURES = (("target_rel", 0.1), ("uav_vel", 0.2))
 
 
 def check_obs_frame(obs_frame: str) -> str:
@@ -100,3 +112,47 @@ class HeadingFrame(gym.ObservationWrapper):
 
     def observation(self, observation):
         return heading_frame_obs(observation, self.obs_mode)
+
+
+def fine_features(states: np.ndarray) -> np.ndarray:
+    """``states`` (one ``obs_mode="state"`` vector or a batch of them) with the fine features
+    of :data:`FINE_FEATURES` appended (float32; 6 more entries per vector)."""
+    states = np.asarray(states, dtype=np.float32)
+    layout = state_layout("state")
+    if states.shape[-1:] != (layout.size,):
+        raise ConfigError(f"fine features need state vectors of size {layout.size}; got shape {states.shape}")
+    extra = [np.tanh(states[..., getattr(layout, name)] / scale) for name, scale in FINE_FEATURES]
+    return np.concatenate([states, *extra], axis=-1).astype(np.float32)
+
+
+class FineFeatures(gym.ObservationWrapper):
+    """A SkyGrip env with ``obs_mode="state"`` whose observations carry the fine features
+    (:func:`fine_features`) after the state vector; wrap it after :class:`HeadingFrame`
+    to take them in the heading frame. Rewards, ``info`` and the metric are the env's.
+    """
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        obs_mode = getattr(env.unwrapped, "obs_mode", None)
+        if obs_mode != "state":
+            raise ConfigError(f"fine_features needs obs_mode='state' (the target is in the state vector); "
+                              f"got obs_mode={obs_mode!r}")
+        space = env.observation_space
+        n = fine_features(space.low).size - space.shape[0]  # the appended entries, each in [-1, 1]
+        self.observation_space = gym.spaces.Box(
+            low=np.concatenate([space.low, -np.ones(n, np.float32)]),
+            high=np.concatenate([space.high, np.ones(n, np.float32)]), dtype=np.float32)
+
+    def observation(self, observation):
+        return fine_features(observation)
+
+
+def wrap_observations(env: gym.Env, obs_frame: str = "world", fine_features: bool = False) -> gym.Env:
+    """``env`` with the observation transforms of a learned policy's recipe: in ``obs_frame``
+    (:class:`HeadingFrame` for ``"heading"``), then with ``fine_features``
+    (:class:`FineFeatures`). The ``wrapper_class`` of stable-baselines3's ``make_vec_env``."""
+    if check_obs_frame(obs_frame) == "heading":
+        env = HeadingFrame(env)
+    if fine_features:
+        env = FineFeatures(env)
+    return env

@@ -142,3 +142,53 @@ def test_sb3_agent_applies_the_runs_heading_frame(tmp_path):
     (tmp_path / "config.yml").write_text(yaml.safe_dump({"obs_frame": "sideways"}))
     with pytest.raises(ConfigError, match="obs_frame='sideways'"):
         SB3Agent(f"ppo:{tmp_path / 'model.zip'}")
+
+
+def test_fine_features_squash_target_and_velocity():
+    from skygrip_env import FINE_FEATURES, FineFeatures, fine_features
+
+    env = gym.make("SkyGrip-Approach-v0")
+    obs, _ = env.reset(seed=3)
+    layout = state_layout("state")
+    out = fine_features(obs)
+    assert out.dtype == np.float32 and out.shape == (layout.size + 6,)
+    np.testing.assert_array_equal(out[:layout.size], obs)
+    assert dict(FINE_FEATURES) == {"target_rel": 0.1, "uav_vel": 0.2}
+    n = layout.size
+    np.testing.assert_allclose(out[n:n + 3], np.tanh(obs[layout.target_rel] / 0.1), rtol=1e-6)
+    np.testing.assert_allclose(out[n + 3:], np.tanh(obs[layout.uav_vel] / 0.2), rtol=1e-6, atol=1e-7)
+    # A 1 cm error reads as ~0.1 in the fine copy (slope 10 at zero), saturating far away.
+    state = np.zeros(layout.size, np.float32)
+    state[layout.target_rel] = (0.01, -3.0, 0.0)
+    assert fine_features(state)[layout.size:layout.size + 3] == pytest.approx([0.0997, -1.0, 0.0], abs=1e-4)
+    # Batches keep their leading axis.
+    assert fine_features(np.stack([obs, obs])).shape == (2, layout.size + 6)
+
+    wrapped = FineFeatures(HeadingFrame(gym.make("SkyGrip-Approach-v0")))
+    assert wrapped.observation_space.shape == (layout.size + 6,)
+    wobs, _ = wrapped.reset(seed=3)
+    assert wrapped.observation_space.contains(wobs)
+    np.testing.assert_array_equal(wobs, fine_features(to_heading_frame(obs, "state")))
+    wobs, *_ = wrapped.step(wrapped.action_space.sample())
+    assert wrapped.observation_space.contains(wobs)
+    with pytest.raises(ConfigError, match="obs_mode='state'"):
+        FineFeatures(gym.make("SkyGrip-Approach-v0", obs_mode="goal"))
+    with pytest.raises(ConfigError, match="size"):
+        fine_features(np.zeros(5))
+
+
+def test_sb3_agent_applies_the_runs_fine_features(tmp_path):
+    from stable_baselines3 import PPO
+
+    from skygrip_agents.baselines import SB3Agent
+    from skygrip_env import fine_features, wrap_observations
+
+    env = wrap_observations(gym.make("SkyGrip-Approach-v0"), obs_frame="heading", fine_features=True)
+    model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu")
+    model.save(tmp_path / "model")
+    obs, _ = gym.make("SkyGrip-Approach-v0").reset(seed=1)
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({"obs_frame": "heading", "fine_features": True}))
+    agent = SB3Agent(f"ppo:{tmp_path / 'model.zip'}")
+    assert agent.fine_features
+    want, _ = model.predict(fine_features(to_heading_frame(obs, "state")), deterministic=True)
+    np.testing.assert_array_equal(agent.act(obs), want)

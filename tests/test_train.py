@@ -214,3 +214,31 @@ def test_tqc_from_sb3_contrib_trains(tmp_path):
                 progress=False)
     agent = SB3Agent(str(run / "model.zip"))
     assert type(agent.model).__name__ == "TQC" and agent.model.num_timesteps == 300
+
+
+def test_fine_features_recipe_trains_and_scores(tmp_path):
+    """``fine_features: true`` in a recipe: the model reads the longer observation, the run
+    records it, torch's thread count comes back, and evaluate.py scores it on the plain env."""
+    import torch
+
+    from skygrip_env import state_layout
+
+    recipe = tmp_path / "ppo.yml"
+    recipe.write_text(yaml.safe_dump({"default": {"policy": "MlpPolicy", "n_steps": 64, "batch_size": 64,
+                                                  "normalize": True, "obs_frame": "heading",
+                                                  "fine_features": True}}))
+    threads = torch.get_num_threads()
+    run = train("ppo", ENV, seed=0, out=tmp_path, hyperparams=recipe, progress=False, **TINY_KWARGS)
+    assert torch.get_num_threads() == threads
+    assert yaml.safe_load((run / "config.yml").read_text())["fine_features"] is True
+    agent = SB3Agent(str(run / "model.zip"))
+    assert agent.fine_features and agent.model.observation_space.shape == (state_layout("state").size + 6,)
+    summary = _score(f"sb3:{run / 'model.zip'}")
+    assert summary["episodes"] == 1 and math.isfinite(summary["per_episode"][0]["ee_error_final_m"])
+    recipe.write_text(yaml.safe_dump({"default": {"fine_features": "yes"}}))
+    with pytest.raises(ConfigError, match="fine_features='yes'"):
+        train("ppo", ENV, out=tmp_path / "bad", hyperparams=recipe, progress=False, **TINY_KWARGS)
+    recipe.write_text(yaml.safe_dump({"default": {"fine_features": True}}))
+    with pytest.raises(ConfigError, match="obs_mode='state'"):
+        train("ppo", ENV, out=tmp_path / "bad", hyperparams=recipe, env_kwargs={"obs_mode": "goal"},
+              progress=False, **TINY_KWARGS)
