@@ -132,7 +132,8 @@ def load_policy(path: Path):
         if settings.get("policy") == "cnn":  # the camera-only student (skygrip_agents.student)
             from skygrip_agents.student import CNNPolicy
 
-            policy = CNNPolicy(int(settings["obs_dim"]), int(settings["act_dim"]))
+            policy = CNNPolicy(int(settings["obs_dim"]), int(settings["act_dim"]),
+                               visibility=bool(settings.get("track", False)))
         else:
             policy = MLPPolicy(int(settings["obs_dim"]), int(settings["act_dim"]), tuple(settings["hidden"]))
         policy.load_state_dict(blob["state_dict"])

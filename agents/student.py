@@ -32,6 +32,7 @@ Runs: ``train.py --algo student --env SkyGrip-Align-v0`` writes
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -41,7 +42,15 @@ import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_agents.imitation import _torch, _write_run, load_policy
-from skygrip_env import FINE_FEATURES, ConfigError, privileged_state, state_layout, to_heading_frame
+from skygrip_env import (
+    FINE_FEATURES,
+    ConfigError,
+    privileged_state,
+    state_layout,
+    to_heading_frame,
+    yaw_of_quat,
+)
+from skygrip_env import robot_spec as spec
 
 __all__ = ["IMAGE_SIZE", "CNNPolicy", "StudentAgent", "preprocess", "train_student"]
 
@@ -53,6 +62,10 @@ _STATE = state_layout("rgbd")
 _AUX = slice(state_layout("state").target_rel.start, state_layout("state").target_normal.stop)
 _VEL = _STATE.uav_vel
 _FINE = dict(FINE_FEATURES)  # field -> scale of the squashed copies (m, m/s)
+#: the steady gain of the student's world-frame track (StudentAgent).
+TRACK_GAIN = 0.2
+#: px, how far inside the image the pollination point must be to count as in view (training labels).
+VIEW_MARGIN = 4
 _DEFAULTS = dict(steps_per_round=600, batch_size=128, control_steps_per_round=3000, control_batch_size=512,
                  learning_rate=1e-3, weight_decay=1e-5, target_noise=[0.005, 0.02])
 
@@ -87,13 +100,15 @@ def _aux_target(privileged: np.ndarray) -> np.ndarray:
 
 
 def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, channels: int = 32,  # noqa: N802
-              hidden=(256, 256)):
+              hidden=(256, 256), visibility: bool = False):
     """The student network (module docstring): ``forward(rgb, depth, state) -> (action, target)``.
 
     ``perceive(rgb, depth, state)`` is the CNN's estimate of the target (target - EE and the
     facing normal, heading frame); ``control(state, target)`` the MLP from the state and that
     estimate to the action. Training feeds ``control`` the privileged target (the teacher's,
-    with a little noise); running, the student feeds it its own estimate.
+    with a little noise); running, the student feeds it its own estimate. With
+    ``visibility``, perception also says whether the flower is in view:
+    ``perceive_seen(rgb, depth, state) -> (target, logit)``.
     """
     torch = _torch()
     nn = torch.nn
@@ -114,7 +129,8 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
                 nn.Conv2d(c // 2, c, 3, stride=2, padding=1), nn.ReLU(),
                 nn.Conv2d(c, c, 3, stride=1, padding=1))
             self.softmax_temperature = nn.Parameter(torch.ones(1))
-            self.perception = mlp(4 * c + state_dim, aux_dim)
+            self.visibility = bool(visibility)
+            self.perception = mlp(4 * c + state_dim, aux_dim + int(self.visibility))
             self.controller = mlp(state_dim + aux_dim + 6, act_dim)
             self.register_buffer("state_mean", torch.zeros(state_dim))
             self.register_buffer("state_std", torch.ones(state_dim))
@@ -141,9 +157,14 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
         def _state(self, state):
             return (state - self.state_mean) / self.state_std
 
-        def perceive(self, rgb, depth, state):
+        def perceive_seen(self, rgb, depth, state):
             z = torch.cat([self.features(rgb, depth), self._state(state)], dim=-1)
-            return self.perception(z) * self.aux_std + self.aux_mean
+            out = self.perception(z)
+            target = out[:, :aux_dim] * self.aux_std + self.aux_mean
+            return target, (out[:, aux_dim] if self.visibility else None)
+
+        def perceive(self, rgb, depth, state):
+            return self.perceive_seen(rgb, depth, state)[0]
 
         def control(self, state, target):
             # The last centimetres and cm/s stay visible next to the metre-scale normalization
@@ -163,6 +184,14 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
 class StudentAgent:
     """A trained student (``policy.pt`` with ``policy: cnn``) as an evaluate.py agent, rgbd observations.
 
+    A student trained with ``track`` (its perception also says whether the flower is in
+    view) keeps the target in the world frame: each frame that sees the flower moves the
+    track toward the frame's estimate (taken to the world with the state's end-effector
+    position and heading) by ``max(track_gain, 1 / k)`` at the ``k``-th sighting, a running
+    mean that settles to an exponential one; frames that do not see it leave the track as
+    it was, and control reads the track. Without a sighting yet, control reads the frame's
+    own estimate. (The flower does not move; the vehicle's own pose is in the state.)
+
     Loaded from a file (evaluation), it sets torch to one thread in its process: the
     per-step cost is quoted on one core, and evaluate.py's workers each take a core.
     """
@@ -173,44 +202,89 @@ class StudentAgent:
             policy, settings = load_policy(Path(path))
             torch.set_num_threads(1)
         self.policy, self.settings = policy.eval(), dict(settings or {})
+        self.track = bool(getattr(self.policy, "visibility", False))
+        self.track_gain = float(self.settings.get("track_gain", TRACK_GAIN))
         self._torch = torch
+        self.reset()
 
     def reset(self, seed: int | None = None) -> None:
-        pass
+        self._position = self._normal = None  # the world-frame track
+        self._sightings = 0
 
     def act(self, obs) -> np.ndarray:
         rgb, depth, state = preprocess(obs)
         t = self._torch
         with t.no_grad():
             batch = (t.as_tensor(rgb)[None], t.as_tensor(depth)[None], t.as_tensor(state)[None])
-            action, _ = self.policy(*batch)
+            target, logit = self.policy.perceive_seen(*batch)
+            if self.track:
+                tracked = self._follow(target[0].numpy(), float(logit[0]), np.asarray(obs["state"], float))
+                target = t.as_tensor(tracked)[None]
+            action = self.policy.control(batch[2], target)
         return action[0].numpy()
+
+    def _follow(self, estimate: np.ndarray, logit: float, world_state: np.ndarray) -> np.ndarray:
+        """The target control reads (heading frame, as ``estimate``) after this frame's update."""
+        yaw = yaw_of_quat(world_state[_STATE.uav_quat])
+        c, s = math.cos(yaw), math.sin(yaw)
+        to_world = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        ee = world_state[_STATE.ee_pos]
+        if logit > 0.0:  # in view (probability > 0.5)
+            position, normal = ee + to_world @ estimate[:3], to_world @ estimate[3:]
+            self._sightings += 1
+            if self._position is None:
+                self._position, self._normal = position, normal
+            else:
+                gain = max(self.track_gain, 1.0 / self._sightings)
+                self._position = self._position + gain * (position - self._position)
+                self._normal = self._normal + gain * (normal - self._normal)
+        if self._position is None:
+            return estimate
+        normal = self._normal / max(float(np.linalg.norm(self._normal)), 1e-9)
+        return np.concatenate([to_world.T @ (self._position - ee), to_world.T @ normal]).astype(np.float32)
 
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         """stable-baselines3-compatible: (action, state)."""
         return self.act(observation), state
 
 
+def in_view(obs, privileged: np.ndarray, standoff: float, margin: float = VIEW_MARGIN) -> bool:
+    """Whether the flower's pollination point (``standoff`` m behind the privileged target) is in
+    the rgbd observation's image, at least ``margin`` px inside it and in front of the camera:
+    the label of the student's visibility output."""
+    from skygrip_agents.perception.localization import project
+
+    layout = state_layout("state")
+    privileged = np.asarray(privileged, dtype=float)
+    target = privileged[layout.ee_pos] + privileged[layout.target_rel]
+    point = target - standoff * privileged[layout.target_normal]
+    height, width = np.shape(obs["rgb"])[:2]
+    u, v, depth = project(point, np.asarray(obs["state"], float), spec.camera_intrinsics(width, height))
+    return bool(depth > 0.02 and margin <= u <= width - margin and margin <= v <= height - margin)
+
+
 class _Buffer:
-    """The aggregated DAgger data: preprocessed frames, states, teacher labels, auxiliary targets."""
+    """The aggregated DAgger data: preprocessed frames, states, teacher labels, auxiliary targets
+    and whether the flower was in view."""
 
     def __init__(self) -> None:
-        self.rgb, self.depth, self.state, self.label, self.aux = [], [], [], [], []
+        self.rgb, self.depth, self.state, self.label, self.aux, self.seen = [], [], [], [], [], []
 
-    def add(self, obs, privileged: np.ndarray, label: np.ndarray) -> None:
+    def add(self, obs, privileged: np.ndarray, label: np.ndarray, seen: bool = True) -> None:
         rgb, depth, state = preprocess(obs)
         self.rgb.append(rgb)
         self.depth.append(depth)
         self.state.append(state)
         self.label.append(np.asarray(label, dtype=np.float32))
         self.aux.append(_aux_target(privileged))
+        self.seen.append(bool(seen))
 
     def __len__(self) -> int:
         return len(self.label)
 
     def arrays(self):
         return (np.stack(self.rgb), np.stack(self.depth), np.stack(self.state), np.stack(self.label),
-                np.stack(self.aux))
+                np.stack(self.aux), np.asarray(self.seen, dtype=np.float32))
 
 
 def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: int,
@@ -223,7 +297,7 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
     of the last tenth of each, the target loss in units of the target's spread."""
     torch = _torch()
     torch.manual_seed(seed)
-    rgb, depth, state, label, aux = (torch.as_tensor(a) for a in data.arrays())
+    rgb, depth, state, label, aux, seen = (torch.as_tensor(a) for a in data.arrays())
     if optimizers is None:
         perception = [p for n, p in policy.named_parameters() if not n.startswith("controller.")]
         adam = dict(lr=learning_rate, weight_decay=weight_decay)
@@ -233,16 +307,25 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
     generator = torch.Generator().manual_seed(seed)
     policy.train()
     n = len(label)
-    aux_losses, action_losses = [], []
+    aux_losses, seen_losses, action_losses = [], [], []
     for step in range(steps_per_round):
         idx = torch.randint(n, (min(batch_size, n),), generator=generator)
-        predicted = policy.perceive(rgb[idx], depth[idx], state[idx])
-        loss = torch.mean(((predicted - aux[idx]) / policy.aux_std) ** 2)
+        predicted, logit = policy.perceive_seen(rgb[idx], depth[idx], state[idx])
+        error = torch.mean(((predicted - aux[idx]) / policy.aux_std) ** 2, dim=-1)
+        if logit is None:
+            target_loss = torch.mean(error)
+            seen_loss = torch.zeros(())
+        else:  # the target where the flower is in view (elsewhere no frame can tell), and whether it is
+            mask = seen[idx]
+            target_loss = torch.sum(error * mask) / mask.sum().clamp_min(1.0)
+            seen_loss = torch.nn.functional.binary_cross_entropy_with_logits(logit, mask)
+        loss = target_loss + seen_loss
         seeing.zero_grad()
         loss.backward()
         seeing.step()
         if step >= steps_per_round - max(1, steps_per_round // 10):
-            aux_losses.append(float(loss.detach()))
+            aux_losses.append(float(target_loss.detach()))
+            seen_losses.append(float(seen_loss.detach()))
     noise = torch.tensor([target_noise[0]] * 3 + [target_noise[1]] * 3, dtype=torch.float32)
     for step in range(control_steps_per_round):
         idx = torch.randint(n, (min(control_batch_size, n),), generator=generator)
@@ -254,23 +337,29 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
         if step >= control_steps_per_round - max(1, control_steps_per_round // 10):
             action_losses.append(float(loss.detach()))
     policy.eval()
-    return optimizers, float(np.mean(action_losses or [np.nan])), float(np.mean(aux_losses or [np.nan]))
+    return (optimizers, float(np.mean(action_losses or [np.nan])), float(np.mean(aux_losses or [np.nan])),
+            float(np.mean(seen_losses or [np.nan])))
 
 
 def _rollouts(env: gym.Env, teacher, student: StudentAgent | None, beta: float, episodes: int, seed: int,
               rng: np.random.Generator, data: _Buffer) -> tuple[int, int]:
     """Fly ``episodes`` episodes (the teacher, or the student with probability ``1 - beta``), the teacher
-    labelling every step from the privileged state; returns (successes, flower contacts)."""
+    labelling every step from the privileged state; returns (successes, flower contacts). The
+    student sees every frame (its track follows them all) whoever flies the step."""
     successes = contacts = 0
+    standoff = env.unwrapped.standoff
     for i in range(episodes):
         obs, info = env.reset(seed=seed + i)
         teacher.reset(seed + i)
+        if student is not None:
+            student.reset(seed + i)
         done = False
         while not done:
             privileged = privileged_state(obs, info)
             label = teacher.act(privileged)
-            data.add(obs, privileged, label)
-            action = label if student is None or rng.random() < beta else student.act(obs)
+            data.add(obs, privileged, label, in_view(obs, privileged, standoff))
+            proposal = None if student is None else student.act(obs)
+            action = label if proposal is None or rng.random() < beta else proposal
             teacher.applied(action)  # its observer follows what was flown
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
@@ -281,9 +370,15 @@ def _rollouts(env: gym.Env, teacher, student: StudentAgent | None, beta: float, 
 
 def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30, beta: float = 0.5,
                   seed: int = 0, env_kwargs: dict | None = None, out: Path = Path("runs"),
-                  record: dict | None = None, progress: bool = False, **fit_kwargs) -> Path:
+                  record: dict | None = None, progress: bool = False, track: bool = True,
+                  **fit_kwargs) -> Path:
     """DAgger of the camera-only student with the state expert as the privileged teacher; returns the
-    run folder ``<out>/student/<env>_<n>/``. Round ``r`` uses seeds ``seed + 1000 r + i``."""
+    run folder ``<out>/student/<env>_<n>/``. Round ``r`` uses seeds ``seed + 1000 r + i``.
+
+    ``track``: perception also learns whether the flower is in view (labelled by projecting
+    the privileged target into the image, :func:`in_view`), its target only where it is, and
+    the student keeps a world-frame track of it (:class:`StudentAgent`); ``False`` is the
+    first, stateless design."""
     from skygrip_agents import ExpertAgent
     from skygrip_agents.settings import settings_for_env
     from skygrip_agents.training import REPORT_SEEDS, next_run_dir
@@ -314,7 +409,7 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
     teacher = ExpertAgent(settings_for_env(env_id, standoff=u.standoff), "state", "rates", u.control_dt)
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    policy = CNNPolicy()
+    policy = CNNPolicy(visibility=track)
     data, log, optimizers, student = _Buffer(), [], None, None
     start = time.perf_counter()
     for r in range(rounds):
@@ -324,24 +419,26 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
                                         rng, data)
         flown = time.perf_counter() - flown
         if r == 0:  # the normalization comes from the teacher's own episodes
-            _, _, states, _, aux = data.arrays()
+            _, _, states, _, aux, _ = data.arrays()
             policy.state_mean.copy_(torch.as_tensor(states.mean(0)))
             policy.state_std.copy_(torch.as_tensor(states.std(0)).clamp_min(1e-3))
             policy.aux_mean.copy_(torch.as_tensor(aux.mean(0)))
             policy.aux_std.copy_(torch.as_tensor(aux.std(0)).clamp_min(1e-2))
         fitted = time.perf_counter()
-        optimizers, action_loss, aux_loss = _fit(policy, data, seed=seed + r, optimizers=optimizers,
-                                                 **options)
+        optimizers, action_loss, aux_loss, seen_loss = _fit(policy, data, seed=seed + r,
+                                                            optimizers=optimizers, **options)
         fitted = time.perf_counter() - fitted
-        student = StudentAgent(policy=policy)
+        student = StudentAgent(policy=policy, settings={"track_gain": TRACK_GAIN})
         log.append({"round": r, "samples": len(data), "episodes": episodes_per_round, "expert_share": share,
                     "success_flown": successes / episodes_per_round,
                     "contacts_flown": contacts / episodes_per_round, "action_loss": action_loss,
-                    "aux_loss": aux_loss, "fly_seconds": round(flown, 1), "fit_seconds": round(fitted, 1)})
+                    "aux_loss": aux_loss, "seen_loss": seen_loss, "in_view": float(np.mean(data.seen)),
+                    "fly_seconds": round(flown, 1), "fit_seconds": round(fitted, 1)})
         if progress:
             print(f"student {env_id} round {r}: {len(data)} samples, flown {successes}/{episodes_per_round} "
                   f"success, {contacts} contacts (expert share {share:.3f}), action loss {action_loss:.4f}, "
-                  f"aux loss {aux_loss:.3f} ({flown:.0f} s flying, {fitted:.0f} s fitting)", flush=True)
+                  f"aux loss {aux_loss:.3f}, in-view loss {seen_loss:.3f} ({flown:.0f} s flying, "
+                  f"{fitted:.0f} s fitting)", flush=True)
     env.close()
     torch.set_num_threads(threads)
     wall = time.perf_counter() - start
@@ -349,7 +446,7 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
         "algo": "student", "policy": "cnn", "env": env_id, "obs_mode": "rgbd", "obs_frame": "heading",
         "image_size": list(IMAGE_SIZE), "obs_dim": _STATE.size, "act_dim": 6, "rounds": rounds,
         "episodes_per_round": episodes_per_round, "beta": beta, "seed": seed, "env_kwargs": env_kwargs,
-        "round_log": log, **options}
+        "track": bool(track), "track_gain": TRACK_GAIN, "round_log": log, **options}
     record = record or dict(algo="student", env=env_id, seed=seed, rounds=rounds,
                             episodes_per_round=episodes_per_round, beta=beta)
     return _write_run(next_run_dir(Path(out), "student", env_id), policy, settings, record, wall, len(data))

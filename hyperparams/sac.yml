@@ -13,5 +13,16 @@ default:
   train_freq: 1
   gradient_steps: 1
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
+SkyGrip-Hover-v0:
+  total_timesteps: 200000
+  # Whole episodes, as in the PPO recipe: the reward pays for holding, not for arriving once.
+  env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
   total_timesteps: 500000
+  obs_frame: heading
+  env_kwargs: {terminate_on_success: false}
+SkyGrip-Approach-v0:
+  total_timesteps: 1000000
+  obs_frame: heading
+  fine_features: true
+  env_kwargs: {terminate_on_success: false}

@@ -23,6 +23,7 @@ from skygrip_agents.student import (  # noqa: E402
     StudentAgent,
     _Buffer,
     _fit,
+    in_view,
     preprocess,
     train_student,
 )
@@ -82,37 +83,86 @@ def test_preprocess_averages_blocks_and_ignores_missing_depth():
         preprocess(state)
 
 
-def test_fitting_lowers_the_loss_on_the_teachers_steps():
+@pytest.mark.parametrize("visibility", [False, True])
+def test_fitting_lowers_the_loss_on_the_teachers_steps(visibility):
     from skygrip_agents import ExpertAgent
 
     env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
     teacher = ExpertAgent.for_env("SkyGrip-Align-v0")
     data = _Buffer()
     obs, info = env.reset(seed=3)
-    for _ in range(60):
+    for step in range(60):
         privileged = privileged_state(obs, info)
         label = teacher.act(privileged)
-        data.add(obs, privileged, label)
+        data.add(obs, privileged, label, seen=step % 3 != 0)  # some frames labelled out of view
         obs, _, terminated, truncated, info = env.step(label)
         if terminated or truncated:
             break
     torch.manual_seed(0)
-    policy = CNNPolicy()
+    policy = CNNPolicy(visibility=visibility)
     options = dict(batch_size=32, control_batch_size=64, learning_rate=1e-3, weight_decay=0.0)
-    _, first, first_aux = _fit(policy, data, seed=0, steps_per_round=1, control_steps_per_round=1, **options)
-    _, last, last_aux = _fit(policy, data, seed=0, steps_per_round=150, control_steps_per_round=300,
-                             **options)
+    _, first, first_aux, first_seen = _fit(policy, data, seed=0, steps_per_round=1, control_steps_per_round=1,
+                                           **options)
+    _, last, last_aux, last_seen = _fit(policy, data, seed=0, steps_per_round=150,
+                                        control_steps_per_round=300, **options)
     assert last < 0.5 * first and last_aux < first_aux
+    if visibility:
+        assert last_seen < first_seen
+    else:
+        assert first_seen == last_seen == 0.0
+
+
+def test_in_view_projects_the_privileged_flower_into_the_image():
+    env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd", **QUIET)
+    obs, info = env.reset(seed=2)
+    privileged = privileged_state(obs, info)
+    standoff = env.unwrapped.standoff
+    # Align starts facing the flower at the pre-standoff point: the flower is in the picture.
+    assert in_view(obs, privileged, standoff)
+    # The same flower 2 m to the side of the vehicle is not; nor one behind the camera.
+    layout = state_layout("state")
+    aside = privileged.copy()
+    aside[layout.target_rel] += np.cross(privileged[layout.target_normal], [0.0, 0.0, 1.0]) * 2.0
+    assert not in_view(obs, aside, standoff)
+    behind = privileged.copy()
+    behind[layout.target_rel] = -privileged[layout.target_rel]
+    behind[layout.target_normal] = -privileged[layout.target_normal]
+    assert not in_view(obs, behind, standoff)
+
+
+def test_student_track_holds_the_world_target_while_the_flower_is_out_of_view():
+    agent = StudentAgent(policy=CNNPolicy(visibility=True), settings={"track_gain": 0.2})
+    assert agent.track
+    layout = state_layout("rgbd")
+    state = np.zeros(layout.size)
+    state[layout.uav_quat] = (np.cos(np.pi / 4), 0.0, 0.0, np.sin(np.pi / 4))  # heading +y (yaw 90 deg)
+    state[layout.ee_pos] = (1.0, 2.0, 1.5)
+    seen = np.array([0.3, 0.0, 0.1, -1.0, 0.0, 0.0], np.float32)  # 0.3 m ahead, 0.1 m up, facing back
+    first = agent._follow(seen, 3.0, state)
+    np.testing.assert_allclose(first, seen, atol=1e-6)  # the first sighting is the track
+    # World: the target at ee + R(90 deg) (0.3, 0, 0.1) = (1.0, 2.3, 1.6), normal (0, -1, 0).
+    moved = state.copy()
+    moved[layout.ee_pos] = (1.1, 2.2, 1.5)
+    unseen = agent._follow(np.array([5.0, 5.0, 5.0, 0.0, 1.0, 0.0], np.float32), -3.0, moved)
+    # Heading frame at yaw 90: world (dx, dy) = (-0.1, 0.1) -> heading (0.1, 0.1).
+    np.testing.assert_allclose(unseen, [0.1, 0.1, 0.1, -1.0, 0.0, 0.0], atol=1e-6)
+    # A second sighting moves the track halfway (running mean: gain 1/2), a third by 1/3.
+    second = agent._follow(np.array([0.1, 0.3, 0.1, -1.0, 0.0, 0.0], np.float32), 3.0, moved)
+    np.testing.assert_allclose(second[:3], [0.1, 0.2, 0.1], atol=1e-6)
+    agent.reset()
+    fresh = agent._follow(np.array([0.2, 0.0, 0.0, -1.0, 0.0, 0.0], np.float32), -1.0, moved)
+    np.testing.assert_allclose(fresh[:3], [0.2, 0.0, 0.0], atol=1e-6)  # no track: the frame's own estimate
 
 
 def test_student_run_folder_loads_and_evaluate_py_scores_it(tmp_path):
     run = train_student("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, steps_per_round=3,
                         control_steps_per_round=3, out=tmp_path)
     config = yaml.safe_load((run / "config.yml").read_text())
-    assert config["policy"] == "cnn" and config["obs_mode"] == "rgbd"
+    assert config["policy"] == "cnn" and config["obs_mode"] == "rgbd" and config["track"] is True
     assert [r["round"] for r in config["round_log"]] == [0, 1]
     assert config["round_log"][0]["expert_share"] == 1.0 and config["round_log"][1]["expert_share"] == 0.5
     agent = StudentAgent(run / "policy.pt")
+    assert agent.track and agent.track_gain == config["track_gain"]
     obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=1)
     action = agent.act(obs)
     assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
