@@ -42,11 +42,13 @@ from skygrip_agents.evaluation import default_workers, evaluate, write_json  # n
 from skygrip_env import ConfigError  # noqa: E402
 
 #: The recipes of the RL table: (algorithm, env id), trained from scratch with hyperparams/<algo>.yml.
+#: ``<algo>_her`` is ``<algo>`` with ``hyperparams/<algo>_her.yml`` (HER on ``obs_mode=goal``).
 RECIPES: tuple[tuple[str, str], ...] = (
     ("ppo", "SkyGrip-Hover-v0"), ("sac", "SkyGrip-Hover-v0"), ("td3", "SkyGrip-Hover-v0"),
-    ("tqc", "SkyGrip-Hover-v0"),
+    ("tqc", "SkyGrip-Hover-v0"), ("tqc_her", "SkyGrip-Hover-v0"),
     ("ppo", "SkyGrip-Align-v0"), ("sac", "SkyGrip-Align-v0"), ("td3", "SkyGrip-Align-v0"),
     ("tqc", "SkyGrip-Align-v0"),
+    ("ppo", "SkyGrip-Approach-v0"), ("sac", "SkyGrip-Approach-v0"),
 )
 #: The env arguments a policy depends on; evaluation keeps them from the training env_kwargs.
 INTERFACE_KWARGS = ("obs_mode", "action_mode", "control_rate", "physics_rate", "image_width", "image_height")
@@ -82,18 +84,28 @@ def _run_number(run: Path) -> int:
     return int(suffix) if suffix.isdigit() else -1
 
 
+def split_recipe_algo(algo: str) -> tuple[str, bool]:
+    """(the SB3 algorithm, HER or not) of a recipe's algo name: ``tqc_her`` -> ("tqc", True)."""
+    base, her = (algo[:-4], True) if algo.endswith("_her") else (algo, False)
+    return base, her
+
+
 def find_run(runs_dir: Path, algo: str, env_id: str, seed: int, timesteps: int | None = None) -> Path:
-    """The newest run folder under ``runs_dir`` trained with ``algo``, ``env_id`` and ``seed`` (args.yml).
+    """The newest run folder under ``runs_dir`` trained with ``algo``, ``env_id`` and ``seed`` (args.yml;
+    ``<algo>_her``: with HER, from its config.yml).
 
     With ``timesteps`` the run's ``config.yml`` budget must equal it. None found: ConfigError.
     """
+    base, her = split_recipe_algo(algo)
     found = []
     for args_file in Path(runs_dir).glob("*/*/args.yml"):
         args = _read_yaml(args_file)
-        if str(args.get("algo", "")).lower() != algo or args.get("env") != env_id:
+        if str(args.get("algo", "")).lower() != base or args.get("env") != env_id:
             continue
-        if timesteps is not None and _read_yaml(args_file.parent / "config.yml").get("total_timesteps") \
-                != timesteps:
+        config = _read_yaml(args_file.parent / "config.yml")
+        if bool(config.get("her", False) or args.get("her", False)) != her:
+            continue
+        if timesteps is not None and config.get("total_timesteps") != timesteps:
             continue
         found.append((args.get("seed"), args_file.parent))
     matching = [run for s, run in found if s == seed]
@@ -214,9 +226,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             from skygrip_agents import training
 
             for algo, env_id in recipes:
-                if algo not in training.ALGOS:
+                if split_recipe_algo(algo)[0] not in training.ALGOS:
                     raise ConfigError(f"--recipes {algo}:{env_id}: algo {algo!r} is not one of "
-                                      f"{', '.join(training.ALGOS)}")
+                                      f"{', '.join(training.ALGOS)} (or <algo>_her)")
                 if not (training.HYPERPARAMS / f"{algo}.yml").is_file():
                     raise ConfigError(f"--recipes {algo}:{env_id}: no {training.HYPERPARAMS / algo}.yml")
         report = {"meta": {"recipes": [f"{a}:{e}" for a, e in recipes], "seeds": args.seeds,
@@ -234,16 +246,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                     measured = None
                 else:
                     t0 = time.perf_counter()
-                    run = training.train(algo, env_id, seed=seed, out=args.out, timesteps=args.timesteps,
-                                         eval_freq=args.eval_freq)
+                    base, _ = split_recipe_algo(algo)  # <algo>_her: HER comes from its recipe file
+                    run = training.train(base, env_id, seed=seed, out=args.out, timesteps=args.timesteps,
+                                         eval_freq=args.eval_freq,
+                                         hyperparams=training.HYPERPARAMS / f"{algo}.yml")
                     measured = time.perf_counter() - t0
                 facts = run_facts(run)
                 if measured is not None and not (run / "timing.yml").is_file():
                     facts["train_wall_seconds"] = measured
                     facts["env_steps_per_second"] = (facts["env_steps"] or 0) / measured or None
+                agent = f"sb3:{split_recipe_algo(algo)[0]}:{facts['model_path']}"
                 result = {"algo": algo, "env": env_id, "seed": seed, **facts,
-                          **score(env_id, f"sb3:{algo}:{facts['model_path']}", args.episodes,
-                                  facts["env_kwargs"], args.workers)}
+                          **score(env_id, agent, args.episodes, facts["env_kwargs"], args.workers)}
                 runs.append(result)
                 report["runs"].append(result)
                 print(f"{algo} {env_id} seed {seed}: {100 * result['success_rate']:.1f}% success "
