@@ -3,6 +3,7 @@ clip_range: 0.2
 ent_coef: 0.0
 env_kwargs:
   terminate_on_success: false
+fine_features: true
 gae_lambda: 0.95
 gamma: 0.99
 learning_rate: 0.0003
