@@ -14,7 +14,7 @@ default:
   gradient_steps: 1
   policy_kwargs: "dict(net_arch=[256, 256, 256])"
 SkyGrip-Hover-v0:
-  total_timesteps: 200000
+  total_timesteps: 100000
   # Whole episodes, as in the PPO recipe: the reward pays for holding, not for arriving once.
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:

@@ -15,7 +15,7 @@ default:
   top_quantiles_to_drop_per_net: 2
   policy_kwargs: "dict(net_arch=[256, 256], n_critics=2, log_std_init=-3)"
 SkyGrip-Hover-v0:
-  total_timesteps: 200000
+  total_timesteps: 100000
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
   env_kwargs: {terminate_on_success: false}

@@ -16,6 +16,6 @@ default:
   policy_kwargs: "dict(net_arch=[256, 256], n_critics=2)"
   env_kwargs: {obs_mode: goal}
 SkyGrip-Hover-v0:
-  total_timesteps: 200000
+  total_timesteps: 100000
   # Whole episodes (as the other Hover recipes); the dense reward, recomputed by HER from the goals.
   env_kwargs: {obs_mode: goal, terminate_on_success: false}

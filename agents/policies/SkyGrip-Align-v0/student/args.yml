@@ -1,4 +1,5 @@
 algo: student
+beta: null
 checkpoint_freq: null
 dataset: null
 env: SkyGrip-Align-v0
