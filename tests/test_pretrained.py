@@ -192,8 +192,8 @@ def test_shipped_imitation_policy_succeeds(env_id, name):
 
 @pytest.mark.slow
 def test_shipped_student_flies_from_the_camera():
-    """Shipped ``pretrained:student`` (Align, rgbd only): >= 7 of 10 seeds (2000..2009) succeed (76% on
-    the report seeds, 9 of these 10 when shipped); it refuses state observations."""
+    """Shipped ``pretrained:student`` (Align, rgbd only): >= 7 of 10 seeds (2000..2009) succeed (86% on
+    the report seeds, 8 of these 10 when shipped); it refuses state observations."""
     assert "student" in pretrained.available()["SkyGrip-Align-v0"]
     run = evaluate("SkyGrip-Align-v0", "pretrained:student", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0],
                    env_kwargs={"obs_mode": "rgbd"}, workers=1)
