@@ -22,8 +22,14 @@ fitted on the frames of every round, so perception learns the views the student'
 own flight produces. (A first version with one head on shared features, trained
 end to end on the actions, got worse as the student took over: on Align its
 flown episodes went 30/30, 30/30, 25/30, 17/30, 13/30 successful over rounds 0-4,
-with 0, 0, 5, 8, 11 contacts.) The student is stateless (one frame, plus the
-previous action that the state carries).
+with 0, 0, 5, 8, 11 contacts.)
+
+With ``track`` (the default for new runs), perception also says whether the flower is
+in view, trained on labels from projecting the privileged target into the image
+(:func:`in_view`), and its target is regressed only on the frames where it is; running,
+the student keeps a world-frame track of the target (:class:`StudentAgent`), so frames
+without the flower hold the last estimate. Without it the student is stateless (one
+frame, plus the previous action that the state carries); older runs load as that.
 
 Runs: ``train.py --algo student --env SkyGrip-Align-v0`` writes
 ``runs/student/<env>_<n>/policy.pt`` (``evaluate.py --agent torch:PATH``,
