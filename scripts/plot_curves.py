@@ -84,7 +84,7 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
 
 
 def _recipe_label(run: Path) -> str:
-    """", heading frame, 400k steps" from the run's config.yml (empty without one): runs of one
+    """", heading frame, fine features, 400k steps" from the run's config.yml (empty without one): runs of one
     algorithm under different recipes are different lines, not seeds of one."""
     import yaml
 
@@ -96,6 +96,8 @@ def _recipe_label(run: Path) -> str:
     except yaml.YAMLError as exc:
         raise ConfigError(f"cannot read {path}: {exc}") from exc
     label = ", heading frame" if config.get("obs_frame") == "heading" else ""
+    label += ", fine features" if config.get("fine_features") else ""
+    label += ", HER" if config.get("her") else ""
     steps = config.get("total_timesteps")
     return label + (f", {int(steps) / 1e3:g}k steps" if steps else "")
 

@@ -83,3 +83,22 @@ def test_cli_errors_are_one_line(tmp_path, make, message):
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 1 and len(lines) == 1 and lines[0].startswith("error: ") \
         and message in lines[0], result.stderr
+
+
+def test_recipes_are_separate_lines(tmp_path):
+    """Runs of one algorithm with another frame, fine features, HER or budget are not seeds of one line."""
+    runs = tmp_path / "runs"
+    env = "SkyGrip-Approach-v0"
+    recipes = [{"obs_frame": "heading", "total_timesteps": 1000},
+               {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000},
+               {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000}]
+    for n, config in enumerate(recipes, start=1):
+        run = _fake_run(runs, "ppo", env, n, seed=n, success=[[0, 1], [1, 1]])
+        (run / "config.yml").write_text(yaml.safe_dump(config))
+    her = _fake_run(runs, "tqc", env, 1, seed=0, success=[[0, 0]])
+    (her / "config.yml").write_text(yaml.safe_dump({"her": True, "total_timesteps": 1000}))
+    rows = _plot_curves()["main"]([str(runs), "--out", str(tmp_path / "plots")])
+    lines = {r["algo"]: r["seeds"] for r in rows}
+    assert lines == {"ppo, heading frame, 1k steps": [1],
+                     "ppo, heading frame, fine features, 1k steps": [2, 3],
+                     "tqc, HER, 1k steps": [0]}
