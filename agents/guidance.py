@@ -73,7 +73,6 @@ class Standoff:
         return self.uav + distance * self.normal
 
 
-
 class Guidance:
     """Goal and reference for MPPI per FSM mode, and the FSM's measured inputs.
 

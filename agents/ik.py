@@ -70,7 +70,6 @@ class IKResult:
     residual: np.ndarray
 
 
-
 def _in_limits(q: float) -> bool:
     return _Q_LO - _LIMIT_SLACK <= q <= _Q_HI + _LIMIT_SLACK
 

@@ -412,7 +412,6 @@ def _patrol(altitude: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
     return [(np.array([a, y, altitude]), np.array([b, y, altitude]), yaw) for y, yaw, a, b in legs]
 
 
-
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=float)
     return v / max(float(np.linalg.norm(v)), 1e-9)

@@ -48,6 +48,7 @@ import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_agents.imitation import _torch, _write_run, load_policy
+from skygrip_agents.perception.localization import project
 from skygrip_env import (
     FINE_FEATURES,
     ConfigError,
@@ -258,8 +259,6 @@ def in_view(obs, privileged: np.ndarray, standoff: float, margin: float = VIEW_M
     """Whether the flower's pollination point (``standoff`` m behind the privileged target) is in
     the rgbd observation's image, at least ``margin`` px inside it and in front of the camera:
     the label of the student's visibility output."""
-    from skygrip_agents.perception.localization import project
-
     layout = state_layout("state")
     privileged = np.asarray(privileged, dtype=float)
     target = privileged[layout.ee_pos] + privileged[layout.target_rel]
@@ -299,8 +298,9 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
     """One round's fitting on the aggregate: ``steps_per_round`` Adam steps of the perception (CNN ->
     target, on minibatches of frames) and ``control_steps_per_round`` of the controller (state +
     privileged target with N(0, target_noise) noise (m on target - EE, unit on the normal) ->
-    the teacher's action). Returns (optimizers, action loss, target loss), the losses the means
-    of the last tenth of each, the target loss in units of the target's spread."""
+    the teacher's action). Returns (optimizers, action loss, target loss, in-view loss), the
+    losses the means of the last tenth of each, the target loss in units of the target's spread
+    (on the in-view frames when the policy has the in-view output; its loss 0 when it has not)."""
     torch = _torch()
     torch.manual_seed(seed)
     rgb, depth, state, label, aux, seen = (torch.as_tensor(a) for a in data.arrays())

@@ -176,9 +176,9 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if fine and env_kwargs.get("obs_mode", "state") != "state":
         raise ConfigError(f"fine_features: true needs obs_mode='state'; the recipe has "
                           f"obs_mode={env_kwargs.get('obs_mode')!r}")
+    # The recipe's observation transforms (none for world frame without fine features).
     wrapper = {"wrapper_class": wrap_observations,
-               "wrapper_kwargs": {"obs_frame": obs_frame, "fine_features": fine}} \
-        if obs_frame == "heading" or fine else {}
+               "wrapper_kwargs": {"obs_frame": obs_frame, "fine_features": fine}}
     n_envs = int(params.get("n_envs", 1))
     vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
         if n_envs > 1 else {}
