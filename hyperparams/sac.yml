@@ -25,4 +25,6 @@ SkyGrip-Approach-v0:
   total_timesteps: 1000000
   obs_frame: heading
   fine_features: true
-  env_kwargs: {terminate_on_success: false}
+  # A soft barrier on the plate's clearance (reward_clearance, 2.5 cm margin): without it the
+  # PPO seeds touched the flower in 4-27% of report episodes, the plate's centre 2-3 cm out.
+  env_kwargs: {terminate_on_success: false, clearance_reward: 2.0}

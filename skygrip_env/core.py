@@ -24,7 +24,7 @@ from skygrip_env.config import ACTION_MODES, OBS_MODES, RENDER_MODES  # noqa: F4
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import ActionError
 from skygrip_env.faults import Faults, FaultSettings
-from skygrip_env.geometry import head_clearance, yaw_of_quat
+from skygrip_env.geometry import head_clearance, plate_clearance, yaw_of_quat
 from skygrip_env.observation import ACTION_DIM, StateObserver, state_bounds
 from skygrip_env.rendering import Renderer
 from skygrip_env.scene_control import SceneControl
@@ -58,6 +58,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         success_threshold: float = 0.05,
         hold_time: float | None = None,
         terminate_on_success: bool = True,
+        clearance_reward: float = 0.0,
         wind_speed: float | None = None,
         gust_std: float | None = None,
         gust_time_constant: float = 1.0,
@@ -89,6 +90,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self.success_threshold = float(success_threshold)
         self.hold_time = float(args["hold_time"])
         self.terminate_on_success = bool(terminate_on_success)
+        self.clearance_reward = float(clearance_reward)
         self.state_noise_std = float(state_noise_std)
         self.depth_noise_std = float(args["depth_noise_std"])
         self.depth_missing_prob = float(args["depth_missing_prob"])
@@ -364,10 +366,19 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             tilt = 1.0 - float(self.data.xmat[self._body_id][8])
             terms = {
                 **rewards.goal_terms(error),
-                **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded)),
+                **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
+                                      self._clearance_term()),
             }
         terms = {k: float(v) for k, v in terms.items()}
         return float(sum(terms.values())), terms
+
+    def _clearance_term(self) -> float:
+        """``reward_clearance``: the barrier on the plate's clearance (0 without the weight)."""
+        if self.clearance_reward == 0.0:
+            return 0.0
+        d = self.data
+        clearance = plate_clearance(d.site_xpos[self._ee_site], d.site_xmat[self._ee_site], self._head_fronts)
+        return rewards.clearance_penalty(clearance, self.clearance_reward)
 
     def _compute_reward(self, achieved_goal, desired_goal, info):
         """Goal-conditioned reward (obs_mode="goal"), vectorized over leading dims.

@@ -100,3 +100,21 @@ def head_clearance(ee: np.ndarray, heads) -> float:
             clearance = math.hypot(max(beside, 0.0), outside)
         best = min(best, clearance)
     return best
+
+
+# The plate's eight corners in the end-effector site's frame (the site is the centre of its
+# front face; the tip frame's x is the plate's normal).
+_PLATE_CORNERS = np.array([(x, y, z) for x in (0.0, -2.0 * spec.PLATE_HALF_SIZE[0])
+                           for y in (-spec.PLATE_HALF_SIZE[1], spec.PLATE_HALF_SIZE[1])
+                           for z in (-spec.PLATE_HALF_SIZE[2], spec.PLATE_HALF_SIZE[2])])
+
+
+def plate_clearance(ee: np.ndarray, ee_rotation: np.ndarray, heads) -> float:
+    """Smallest :func:`head_clearance` (m) of the end-effector plate's eight corners.
+
+    ``ee``: the end-effector site (world); ``ee_rotation``: its 3x3 rotation (world from
+    site, MuJoCo's ``site_xmat`` reshaped). The plate is 5 cm square: tilted, or beside a
+    head, a corner is nearer the flower than the site at its face's centre.
+    """
+    corners = np.asarray(ee) + _PLATE_CORNERS @ np.asarray(ee_rotation).reshape(3, 3).T
+    return min(head_clearance(c, heads) for c in corners)

@@ -7,6 +7,9 @@ Dense reward (per agent step)::
     reward_fine         +0.5 * exp(-(e / 0.01 m)^2)       sub-centimetre precision
     reward_action_rate  -0.02 * |a - a_prev|^2          normalized actions
     reward_tilt         -0.1 * (1 - cos tilt)
+    reward_clearance    -w * max(0, 1 - c / 0.025 m)^2   c = the plate's clearance to the
+                        nearest flower head (its nearest corner); w = the env's
+                        ``clearance_reward`` (default 0: off)
     reward_failure      -10 on crash, flower contact, leaving the room, non-finite physics
     reward_success      once, when the hold completes: +5, or, when that ends the
                         episode, the goal reward of a perfect hold for the steps left
@@ -35,11 +38,15 @@ _W_FINE = 0.5
 _FINE_SCALE = 0.01  # m
 _W_ACTION_RATE = 0.02  # per squared change of the normalized action
 _W_TILT = 0.1  # per (1 - cos tilt)
+# The clearance barrier: a soft margin before the plate touches a flower. Contacts of learned
+# policies came with the plate's centre 2-3 cm from the head (a tilted plate's corner first),
+# which the failure penalty alone, paid at the contact, does not steer away from.
+CLEARANCE_MARGIN = 0.025  # m
 _FAILURE_PENALTY = 10.0
 _SUCCESS_BONUS = 5.0
 
 #: The terms that do not depend on the goal (``compute_reward`` reads them from info).
-OTHER_TERMS = ("reward_action_rate", "reward_tilt", "reward_failure", "reward_success")
+OTHER_TERMS = ("reward_action_rate", "reward_tilt", "reward_clearance", "reward_failure", "reward_success")
 
 
 def goal_error(achieved_goal, desired_goal) -> np.ndarray:
@@ -68,12 +75,22 @@ def success_bonus(steps_left: int | None) -> float:
     return max(_SUCCESS_BONUS, MAX_GOAL_REWARD * steps_left)
 
 
+def clearance_penalty(clearance: float, weight: float) -> float:
+    """``reward_clearance`` for the plate's clearance ``clearance`` (m) and weight ``weight``."""
+    if weight == 0.0:
+        return 0.0
+    inside = max(0.0, 1.0 - clearance / CLEARANCE_MARGIN)
+    return -weight * inside * inside
+
+
 def other_terms(action: np.ndarray, prev_action: np.ndarray, tilt: float, failed: bool,
-                success_reward: float) -> dict[str, float]:
-    """The goal-independent dense terms, keyed as :data:`OTHER_TERMS`."""
+                success_reward: float, clearance: float = 0.0) -> dict[str, float]:
+    """The goal-independent dense terms, keyed as :data:`OTHER_TERMS` (``clearance``: the
+    already weighted ``reward_clearance``)."""
     return {
         "reward_action_rate": -_W_ACTION_RATE * float(np.sum((action - prev_action) ** 2)),
         "reward_tilt": -_W_TILT * tilt,
+        "reward_clearance": clearance,
         "reward_failure": -_FAILURE_PENALTY if failed else 0.0,
         "reward_success": success_reward,
     }
