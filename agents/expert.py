@@ -34,13 +34,22 @@ from skygrip_agents.guidance import Guidance, Target
 from skygrip_agents.mppi import MPPI
 from skygrip_agents.observer import DisturbanceObserver
 from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import ConfigError, check_choice, state_layout
+from skygrip_env import ConfigError, check_choice, quat_to_mat, state_layout
 from skygrip_env import robot_spec as spec
 
 __all__ = ["ExpertAgent", "ExpertSettings"]
 
 # Arm actions are joint setpoints normalized by the joint limit (the env's rates-mode a[4:6]).
 _ARM_SCALE = spec.JOINT_RANGE[1]
+_LEVEL_GAIN = 10.0  # 1/s, body rate per radian of tilt in RECOVER's level climb
+# RECOVER's level climb: climb rate (m/s) and braking (m/s^2) toward its height, the climb
+# rate's gain (1/s), and how near (m) to the height MPPI takes over again.
+_CLIMB_RATE, _CLIMB_BRAKE, _CLIMB_GAIN, _CLIMB_DONE = 1.5, 4.0, 8.0, 0.01
+_ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the body (< 0), arm straight
+# m: an end-effector this far above its target is above any flower head (radius <= 0.15 m,
+# the env's documented range) by the plate's half side and a margin.
+_ABOVE_ANY_HEAD = 0.20
+_ESCAPE_MARGIN = 0.015  # m, end-effector clearance RECOVER's climb keeps when it leans
 
 
 class ExpertAgent:
@@ -161,7 +170,11 @@ class ExpertAgent:
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
         ref_pos, ref_vel = self._guidance.reference(mode, p, goal_pos)
         plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
-        u = self._uav_command(x, plan_from, ref_pos, goal_yaw, ref_vel)
+        # m, RECOVER's climb left while it flies it as a reflex
+        climb = self._guidance.climb_left(mode, self._target, p) if self.settings.escape_accel > 0.0 else 0.0
+        if climb > _CLIMB_DONE:
+            self._guidance.restart_reference()  # MPPI's reference starts where the climb leaves it
+        u = self._uav_command(x, plan_from, ref_pos, goal_yaw, ref_vel, climb, ee)
         # The arm's setpoint, too, lands `delay` steps late: aim it from the pose the body will have.
         q_des = self._arm.command(mode, self._target, plan_from[0:3], plan_from[6:10], arm_q)
         self._t += self.control_dt
@@ -218,18 +231,65 @@ class ExpertAgent:
         return x
 
     def _uav_command(self, x: np.ndarray, plan_from: np.ndarray, ref_pos: np.ndarray, yaw: float,
-                     ref_vel: np.ndarray) -> np.ndarray:
+                     ref_vel: np.ndarray, climb: float = 0.0, ee: np.ndarray | None = None) -> np.ndarray:
         """MPPI's rates command planned from ``plan_from``: the measured state ``x``, or where the
         commands in flight will take the vehicle once a command delay has been estimated
-        (:meth:`~skygrip_agents.delay.CommandDelay.predict`)."""
+        (:meth:`~skygrip_agents.delay.CommandDelay.predict`). ``climb`` (m) > 1 cm: RECOVER's
+        climb (:meth:`_escape_command`) instead; MPPI still plans, so its plan stays warm."""
         if self._steps % self.settings.solve_every == 0:
             u = self._mppi.command(plan_from, ref_pos, yaw, ref_vel)
         else:
             u = self._mppi.feedback_command(plan_from)
+        if climb > _CLIMB_DONE:
+            u = self._escape_command(plan_from, climb, ee)
+            self._mppi.applied(u)  # its thrust estimate and smoothness cost follow what is flown
         self._delay.record(u)
         applied = self._delay.applied()  # what acts during this step: sent `delay` steps ago
         self._observer.record(x, u if applied is None else applied)
         return u
+
+    def _escape_command(self, x: np.ndarray, climb: float, ee: np.ndarray) -> np.ndarray:
+        """Rates command of RECOVER's climb ``climb`` (m) up: body rates (10/s on the tilt
+        error) toward an attitude level but for the lean away from the flower that its arm's
+        swing can afford (:meth:`_affordable_lean`), no yaw rate, and the thrust whose vertical
+        share, less the disturbance estimate's, tracks a climb rate that arrives at rest (up
+        to ``escape_accel``, braking at 4 m/s^2, at most 1.5 m/s). ``x``: MPPI's model state;
+        ``ee``: the end-effector (m, world)."""
+        quat = x[6:10]
+        rot = quat_to_mat(quat)
+        up = np.array([0.0, 0.0, 1.0])
+        wanted = up
+        if self._target is not None:
+            normal = self._target.normal
+            lean = self._affordable_lean(ee)
+            away = normal - normal[2] * up
+            if lean > 0.0 and np.linalg.norm(away) > 1e-6:
+                wanted = up + np.tan(lean) * away / np.linalg.norm(away)
+                wanted /= np.linalg.norm(wanted)
+        tilt_axis = np.cross(rot[:, 2], wanted)  # world, rotates body z toward the wanted one
+        rates = rot.T @ (_LEVEL_GAIN * tilt_axis)
+        up = max(float(rot[2, 2]), 0.5)
+        rate = min(_CLIMB_RATE, np.sqrt(2.0 * _CLIMB_BRAKE * climb))
+        accel = float(np.clip(_CLIMB_GAIN * (rate - x[5]), -_CLIMB_BRAKE, self.settings.escape_accel))
+        lift = spec.TOTAL_MASS * (spec.GRAVITY + accel) - self._mppi.external_force[2]
+        thrust = float(np.clip(lift / up, 0.0, spec.MAX_COLLECTIVE_THRUST))
+        u = np.empty(4)
+        u[0] = spec.thrust_to_action(thrust)
+        u[1:3] = rates[0:2] / spec.MAX_BODY_RATES[0:2]
+        u[3] = 0.0
+        return np.clip(u, -1.0, 1.0)
+
+    def _affordable_lean(self, ee: np.ndarray) -> float:
+        """Lean (rad) away from the flower for RECOVER's climb: what resists the disturbance
+        estimate's push toward it, at most what swings the arm's tip (``_ARM_HANG`` below the
+        body) to 1.5 cm of the flower's plane from where the end-effector ``ee`` (m, world) is."""
+        target = self._target
+        toward = max(0.0, -float(np.dot(self._mppi.external_force, target.normal)))
+        needed = np.arctan2(toward, spec.TOTAL_MASS * spec.GRAVITY)
+        face = target.position - self.settings.standoff * target.normal
+        clearance = float(np.dot(ee - face, target.normal))
+        room = max(0.0, clearance - _ESCAPE_MARGIN) / -_ARM_HANG
+        return float(min(needed, np.arcsin(min(room, 1.0))))
 
     def applied(self, action: np.ndarray) -> None:
         """The action the env actually got after the last :meth:`act`, when another policy flew
@@ -255,7 +315,9 @@ class ExpertAgent:
         target, scale = self._target, 0.0
         if target is not None and not self.settings.free_space_target and mode != Mode.SEARCH:
             face = target.position - self.settings.standoff * target.normal  # the flower's surface
-            if float(np.dot(p - face, target.normal)) > 0.0:
+            # Above the largest head (RECOVER's climb) the plane is no obstacle: MPPI may back off.
+            above = p[2] + _ARM_HANG - target.position[2] > _ABOVE_ANY_HEAD
+            if float(np.dot(p - face, target.normal)) > 0.0 and not above:
                 calm, strong = self.settings.barrier_wind
                 wind = self._guidance.wind_level
                 scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)

@@ -26,7 +26,7 @@ import numpy as np
 
 from skygrip_agents.fsm import FSMInputs, Mode
 from skygrip_agents.settings import ExpertSettings
-from skygrip_env import facing_yaw, standoff_uav_pos, wrap_angle, yaw_of_quat
+from skygrip_env import facing_yaw, quat_to_mat, standoff_uav_pos, wrap_angle, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
 __all__ = ["Guidance", "Standoff", "Target"]
@@ -91,14 +91,20 @@ class Guidance:
         self._search_yaw: float | None = None  # rad, the scan's heading in SEARCH
         self._ref: np.ndarray | None = None  # m, world
         self._wind = 0.0  # N, low-passed magnitude of the disturbance estimate
+        self._force = np.zeros(3)  # N, world: the latest disturbance estimate
 
     def restart(self) -> None:
         """A new target mid-episode: the reference restarts at the UAV; the wind level stays."""
         self._search_yaw = None
         self._ref = None
 
+    def restart_reference(self) -> None:
+        """The next reference starts at the UAV (after a manoeuvre MPPI did not fly)."""
+        self._ref = None
+
     def observe_disturbance(self, force: np.ndarray) -> None:
         """Take in the disturbance observer's estimate (N, world) for the wind-dependent standoff."""
+        self._force = np.asarray(force, dtype=float).copy()
         magnitude = float(np.linalg.norm(force))
         gain = _WIND_ATTACK if magnitude > self._wind else _WIND_DECAY
         self._wind += gain * (magnitude - self._wind)
@@ -137,9 +143,32 @@ class Guidance:
             uav_to_standoff=float(min(np.linalg.norm(p - pre), np.linalg.norm(p - standoff.uav))),
             uav_speed=float(np.linalg.norm(v)),
             body_clearance=self._clearance(p, flower_point, target.normal),
-            ee_clearance=self._clearance(ee, flower_point, target.normal),
+            ee_clearance=max(0.0, self._clearance(ee, flower_point, target.normal)
+                             - self.lean_swing(target.normal, quat)),
             heading_error=0.0 if quat is None else abs(wrap_angle(yaw_of_quat(quat) - standoff.yaw)),
         )
+
+    def lean_swing(self, normal: np.ndarray, quat: np.ndarray | None) -> float:
+        """How much nearer the flower (m) the end-effector will come as the vehicle leans into
+        the disturbance estimate's push toward the flower, beyond the lean it has now.
+
+        Holding against a push ``F`` toward the flower takes a lean ``atan(F / (m g))`` away
+        from it, which swings the arm's tip, ``_ARM_HANG`` below the body, toward the flower
+        (0.5 cm per degree); the arm cannot move the end-effector along the body's x. The
+        FSM sees the clearance less this swing times ``lean_lookahead``, so a gust that will
+        take the end-effector into the flower starts RECOVER (a climb) before the lean does.
+        0 with ``lean_lookahead`` 0, without an attitude, or for a free-space target.
+        """
+        s = self.settings
+        if s.lean_lookahead == 0.0 or quat is None or s.free_space_target:
+            return 0.0
+        toward = max(0.0, -float(np.dot(self._force, normal)))
+        if toward == 0.0:
+            return 0.0
+        weight = spec.TOTAL_MASS * spec.GRAVITY
+        sin_needed = toward / math.hypot(toward, weight)
+        sin_now = float(np.dot(quat_to_mat(np.asarray(quat, dtype=float))[:, 2], normal))  # leaning away: > 0
+        return -_ARM_HANG * s.lean_lookahead * max(0.0, sin_needed - sin_now)
 
     def _clearance(self, point: np.ndarray, flower_point: np.ndarray, normal: np.ndarray) -> float:
         """Distance (m) of ``point`` in front of the flower's disc plane (0 behind it)."""
@@ -175,13 +204,27 @@ class Guidance:
         elif mode == Mode.RECOVER:
             goal = standoff.out(s.recover_backoff)
             if s.recover_climb > 0.0:
-                # Up first (no pitch), out once the end-effector (the body's height minus the
-                # arm's hang) is half the climb above the target.
-                above = p[2] + _ARM_HANG - target.position[2] > 0.5 * s.recover_climb
-                goal = (goal if above else p_des) + np.array([0.0, 0.0, s.recover_climb])
+                # Up first, out once the end-effector (the body's height minus the arm's hang)
+                # is half the climb above the target.
+                goal = p_des if self.climbing(mode, target, p) else goal
+                goal = goal + np.array([0.0, 0.0, s.recover_climb])
         else:  # ALIGN, HOLD, DONE
             goal = standoff.out(self.hold_offset)
         return goal, standoff.yaw
+
+    def climb_left(self, mode: Mode, target: Target | None, p: np.ndarray) -> float:
+        """How far (m) RECOVER's end-effector still is below ``recover_climb`` above the target
+        (0 outside RECOVER, without a target or a climb, or once there). Always up: going down
+        would bring the body's propellers onto the head's upper petals."""
+        climb = self.settings.recover_climb
+        if mode != Mode.RECOVER or target is None or climb <= 0.0:
+            return 0.0
+        return max(0.0, climb - (p[2] + _ARM_HANG - target.position[2]))
+
+    def climbing(self, mode: Mode, target: Target | None, p: np.ndarray) -> bool:
+        """Whether RECOVER is in its climb: the end-effector not yet half ``recover_climb``
+        above the target (then RECOVER also backs off)."""
+        return self.climb_left(mode, target, p) > 0.5 * self.settings.recover_climb
 
     # ------------------------------------------------------------------ reference
     def reference(self, mode: Mode, p: np.ndarray, goal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

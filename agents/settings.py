@@ -67,6 +67,15 @@ class ExpertSettings:
     # flower: climbing needs no pitch, and pitching nose-up to back off swings the arm's
     # tip (0.29 m below the body) toward the flower. 0: straight out.
     recover_climb: float = 0.25  # m
+    # RECOVER's climb as a reflex, not through MPPI: level attitude and this upward
+    # acceleration (m/s^2) until the end-effector is above the target. Resisting a push toward
+    # the flower takes a lean that swings the arm's tip into it; a level climb lifts the plate
+    # over the head instead (development seeds: MPPI's climb leaned 9 deg in 0.1 s). 0: MPPI climbs.
+    escape_accel: float = 14.0
+    # The FSM's end-effector clearance counts the lean a push toward the flower will take
+    # (Guidance.lean_swing), times this factor: RECOVER then starts before the lean swings the
+    # arm's tip in (MPPI's lean overshoots, and gusts grow). 0: off.
+    lean_lookahead: float = 1.5
     # Holds this far out along the normal from the target: gusts push the UAV (and the
     # end-effector, which the arm cannot move along body x) toward the flower.
     hold_backoff: float = 0.0  # m
@@ -98,6 +107,8 @@ class ExpertSettings:
         check_range("carrot_distance", self.carrot_distance, 0.05, 10.0)
         check_range("approach_speed", self.approach_speed, 0.01, 5.0)
         check_range("align_speed", self.align_speed, 0.01, 5.0)
+        check_range("escape_accel", self.escape_accel, 0.0, 15.0)
+        check_range("lean_lookahead", self.lean_lookahead, 0.0, 5.0)
         check_range("disturbance_gain", self.disturbance_gain, 0.0, 1.0)
         check_range("max_disturbance", self.max_disturbance, 0.0, 20.0)
         check_range("arm_integral_gain", self.arm_integral_gain, 0.0, 100.0)

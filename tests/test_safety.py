@@ -163,6 +163,84 @@ def test_expert_keeps_facing_the_flower_in_gusts():
                     break
         env.close()
         if worst_allowed is None:
-            assert worst > 55.0  # the check can fail: without the weight the heading is lost
+            # The check can fail: without the weight the heading goes past the bound the weight
+            # keeps (50 deg on seed 3005 with RECOVER's level climb; 60-85 deg before it).
+            assert worst > 45.0
         else:
             assert worst < worst_allowed
+
+
+def _leaning_away(degrees: float) -> np.ndarray:
+    """Attitude (wxyz) facing +x, pitched nose-up by ``degrees``: body z leans toward -x, away
+    from a flower at +x whose normal is -x."""
+    half = np.radians(-degrees) / 2
+    return np.array([np.cos(half), 0.0, np.sin(half), 0.0])
+
+
+def test_lean_swing_predicts_the_arm_tip_swing_of_the_lean_a_push_will_take():
+    g = Guidance(ExpertSettings(lean_lookahead=1.0), 0.02)
+    normal = np.array([-1.0, 0.0, 0.0])
+    level = np.array([1.0, 0.0, 0.0, 0.0])
+    assert g.lean_swing(normal, level) == 0.0  # no push estimated yet
+    g.observe_disturbance(np.array([2.0, 0.0, 0.0]))  # 2 N toward the flower
+    weight = spec.TOTAL_MASS * spec.GRAVITY
+    lean = np.arctan2(2.0, weight)
+    hang = -EE[2]
+    assert g.lean_swing(normal, level) == pytest.approx(hang * np.sin(lean), rel=1e-9)
+    # Already leaning half of it: only the rest is still to come; leaning all of it: none.
+    half = g.lean_swing(normal, _leaning_away(np.degrees(lean) / 2))
+    assert 0.4 * hang * np.sin(lean) < half < 0.6 * hang * np.sin(lean)
+    assert g.lean_swing(normal, _leaning_away(np.degrees(lean) + 1.0)) == 0.0
+    g.observe_disturbance(np.array([-2.0, 0.0, 0.0]))  # a push away from the flower takes no lean toward it
+    assert g.lean_swing(normal, level) == 0.0
+    # The factor scales it; 0 is off.
+    g2 = Guidance(ExpertSettings(lean_lookahead=1.5), 0.02)
+    g2.observe_disturbance(np.array([2.0, 0.0, 0.0]))
+    assert g2.lean_swing(normal, level) == pytest.approx(1.5 * hang * np.sin(lean))
+    g0 = Guidance(ExpertSettings(lean_lookahead=0.0), 0.02)
+    g0.observe_disturbance(np.array([2.0, 0.0, 0.0]))
+    assert g0.lean_swing(normal, level) == 0.0
+
+
+def test_the_fsm_sees_the_clearance_less_the_coming_swing():
+    target = Target(np.array([1.0, 0.0, 1.2]), np.array([-1.0, 0.0, 0.0]))
+    level = np.array([1.0, 0.0, 0.0, 0.0])
+    ee = np.array([1.0 + 0.04 - 0.05, 0.0, 1.2])  # 5 cm in front of the flower's face (x = 1.04)
+    p = ee - EE
+    g = Guidance(ExpertSettings(), 0.02)
+    calm = g.fsm_inputs(1.0, target, p, np.zeros(3), ee, level)
+    assert calm.ee_clearance == pytest.approx(0.05)
+    g.observe_disturbance(np.array([2.0, 0.0, 0.0]))
+    pushed = g.fsm_inputs(1.0, target, p, np.zeros(3), ee, level)
+    assert pushed.ee_clearance == pytest.approx(max(0.0, 0.05 - g.lean_swing(target.normal, level)))
+    assert pushed.ee_clearance < FSMConfig().min_ee_clearance  # so the FSM goes to RECOVER
+
+
+def _escape(agent: ExpertAgent, quat, vz: float, climb: float) -> np.ndarray:
+    x = np.concatenate([[0.0, 0.0, 1.5], [0.0, 0.0, vz], quat, np.zeros(3)])
+    return agent._escape_command(x, climb, x[0:3] + EE)
+
+
+def test_recover_climb_is_level_and_arrives_at_rest():
+    agent = ExpertAgent(settings_for_env("SkyGrip-Align-v0"), "state", "rates", 0.02)
+    hover = spec.thrust_to_action(spec.HOVER_THRUST)
+    # From rest, far below its height: more than hover thrust, no body rates when level.
+    u = _escape(agent, np.array([1.0, 0.0, 0.0, 0.0]), 0.0, 0.25)
+    assert u[0] > hover + 0.1
+    np.testing.assert_allclose(u[1:], 0.0, atol=1e-12)
+    # Pitched nose-up (leaning away from a flower ahead): a nose-down pitch rate levels it.
+    u = _escape(agent, _leaning_away(10.0), 0.0, 0.25)
+    assert u[2] > 0.1 and abs(u[1]) < 1e-9 and u[3] == 0.0
+    # Rising fast near its height: less than hover thrust (it brakes).
+    assert _escape(agent, np.array([1.0, 0.0, 0.0, 0.0]), 1.5, 0.02)[0] < hover
+
+
+def test_level_climb_saves_the_start_in_a_gust_toward_the_flower():
+    """Development seeds 4014 and 4051, wind 2 m/s + gusts 1.5 m/s: the episode starts at rest,
+    the plate 5 cm from the flower, in air moving 3-5 m/s toward it. Leaning against the push
+    swung the arm's tip into the flower within 0.16 s; the lean lookahead's RECOVER and its
+    level climb keep it off."""
+    seeds = [4014, 4051]
+    old = settings_for_env("SkyGrip-Align-v0", escape_accel=0.0, lean_lookahead=0.0)
+    assert _contacts(old, seeds) == 2
+    assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
