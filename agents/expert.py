@@ -268,11 +268,11 @@ class ExpertAgent:
                 wanted /= np.linalg.norm(wanted)
         tilt_axis = np.cross(rot[:, 2], wanted)  # world, rotates body z toward the wanted one
         rates = rot.T @ (_LEVEL_GAIN * tilt_axis)
-        up = max(float(rot[2, 2]), 0.5)
+        cos_tilt = max(float(rot[2, 2]), 0.5)
         rate = min(_CLIMB_RATE, np.sqrt(2.0 * _CLIMB_BRAKE * climb))
         accel = float(np.clip(_CLIMB_GAIN * (rate - x[5]), -_CLIMB_BRAKE, self.settings.escape_accel))
         lift = spec.TOTAL_MASS * (spec.GRAVITY + accel) - self._mppi.external_force[2]
-        thrust = float(np.clip(lift / up, 0.0, spec.MAX_COLLECTIVE_THRUST))
+        thrust = float(np.clip(lift / cos_tilt, 0.0, spec.MAX_COLLECTIVE_THRUST))
         u = np.empty(4)
         u[0] = spec.thrust_to_action(thrust)
         u[1:3] = rates[0:2] / spec.MAX_BODY_RATES[0:2]

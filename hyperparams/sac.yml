@@ -18,12 +18,18 @@ SkyGrip-Hover-v0:
   # Whole episodes, as in the PPO recipe: the reward pays for holding, not for arriving once.
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
-  total_timesteps: 500000
+  total_timesteps: 300000
   obs_frame: heading
+  # Four envs in subprocesses, one gradient step per four transitions: a gradient step per
+  # transition ran at 30 env steps/s here (the Hover run), a 100k-step run took an hour.
+  n_envs: 4
+  learning_starts: 10000
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
-  total_timesteps: 1000000
+  total_timesteps: 400000
   obs_frame: heading
+  n_envs: 4
+  learning_starts: 10000
   fine_features: true
   # A soft barrier on the plate's clearance (reward_clearance, 2.5 cm margin): without it the
   # PPO seeds touched the flower in 4-27% of report episodes, the plate's centre 2-3 cm out.

@@ -18,4 +18,11 @@ SkyGrip-Hover-v0:
   total_timesteps: 100000
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
+  total_timesteps: 300000
+  obs_frame: heading
+  # As SAC's Align recipe: four envs, one gradient step per four transitions.
+  n_envs: 4
+  train_freq: 1
+  gradient_steps: 1
+  learning_starts: 10000
   env_kwargs: {terminate_on_success: false}
