@@ -53,7 +53,8 @@ class MPPICost:
     max(0, ee_margin - d_ee)^2 + body_barrier max(0, body_margin - d_body)^2``
     with ``d`` the distance in front of the flower's plane (see
     :mod:`skygrip_agents.mppi_kernels`), the approach barrier, and the yaw weight
-    raised by ``barrier_yaw``; all times the barrier's scale.
+    raised by ``barrier_yaw`` and the position weight by ``barrier_position``; all times the
+    barrier's scale.
     """
 
     position: float = 50.0
@@ -81,6 +82,11 @@ class MPPICost:
     # barriers can buy clearance by turning away; then the arm, which reaches in the body's
     # y-z plane, reaches sideways into the flower (wind, development seeds).
     barrier_yaw: float = 8.0
+    # Position weight added while a barrier is on (times its scale): the one-sided barriers bias
+    # the plan's average away from the flower, and in wind the plate then sits 3-9 cm out, at
+    # the edge of the 5 cm ball (Align, wind 2 + 1.5 m/s, development seeds 4000-4059: 50/60
+    # with 50 + 0, 53/60 with 50 + 100, one contact either way).
+    barrier_position: float = 100.0
 
     def __post_init__(self) -> None:
         with errors_as(MPPIConfigError):
@@ -235,12 +241,14 @@ class MPPI:
     def set_barrier(self, normal: np.ndarray, point: np.ndarray, scale: float = 1.0) -> None:
         """Keep the end-effector and the body clear of the plane through ``point`` (m, world)
         facing ``normal`` (world); the weights and margins are ``settings.cost``'s, times
-        ``scale`` (>= 0) for the weights; the yaw weight gains ``scale * cost.barrier_yaw``."""
+        ``scale`` (>= 0) for the weights; the yaw and position weights gain ``scale *
+        cost.barrier_yaw`` and ``scale * cost.barrier_position``."""
         if not scale >= 0.0 or not math.isfinite(scale):
             raise ValueError(f"set_barrier: scale={scale!r} must be a finite number >= 0")
         self._goal[kern.G_BARRIER_SCALE] = scale
         cost = self.settings.cost
         self._weights_cost[kern.W_YAW] = cost.yaw + scale * cost.barrier_yaw
+        self._weights_cost[kern.W_POS] = cost.position + scale * cost.barrier_position
         normal = np.asarray(normal, dtype=float)
         norm = float(np.linalg.norm(normal))
         if not norm > 1e-9 or not np.all(np.isfinite(normal)) or not np.all(np.isfinite(point)):
@@ -251,9 +259,10 @@ class MPPI:
         self._goal[kern.G_PLANE] = float(normal @ np.asarray(point, dtype=float))
 
     def clear_barrier(self) -> None:
-        """No plane to keep clear of (the barrier terms are zero, the yaw weight its own)."""
+        """No plane to keep clear of (the barrier terms are zero, the yaw and position weights their own)."""
         self._goal[kern.G_NORMAL:kern.G_PLANE + 1] = 0.0
         self._weights_cost[kern.W_YAW] = self.settings.cost.yaw
+        self._weights_cost[kern.W_POS] = self.settings.cost.position
 
     # --- state ----------------------------------------------------------------
     @property

@@ -244,3 +244,15 @@ def test_level_climb_saves_the_start_in_a_gust_toward_the_flower():
     old = settings_for_env("SkyGrip-Align-v0", escape_accel=0.0, lean_lookahead=0.0)
     assert _contacts(old, seeds) == 2
     assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
+
+
+def test_barrier_raises_the_position_weight_by_its_scale_and_clear_restores_it():
+    from skygrip_agents import mppi_kernels as kern
+
+    cost = MPPICost(position=50.0, barrier_position=100.0)
+    mppi = MPPI(MPPISettings(num_samples=16, horizon=4, cost=cost))
+    assert mppi._weights_cost[kern.W_POS] == 50.0
+    mppi.set_barrier(np.array([-1.0, 0.0, 0.0]), np.array([FACE_X, 0.0, 1.5]), 0.5)
+    assert mppi._weights_cost[kern.W_POS] == pytest.approx(100.0)
+    mppi.clear_barrier()
+    assert mppi._weights_cost[kern.W_POS] == 50.0
