@@ -80,14 +80,12 @@ class MPPICost:
     # Heading weight added while a barrier is on (times its scale): yawing swings the
     # end-effector, 16 cm ahead of the arm's tip, back from the plane, so a plan under the
     # barriers can buy clearance by turning away; then the arm, which reaches in the body's
-    # y-z plane, reaches sideways into the flower (wind, development seeds). 24 with
-    # barrier_position 100 keeps the ratio to the position weight that 8 had to 50.
-    barrier_yaw: float = 24.0
+    # y-z plane, reaches sideways into the flower (wind, development seeds).
+    barrier_yaw: float = 8.0
     # Position weight added while a barrier is on (times its scale): the one-sided barriers bias
     # the plan's average away from the flower, and in wind the plate then sits 3-9 cm out, at
-    # the edge of the 5 cm ball (Align, wind 2 + 1.5 m/s, development seeds 4000-4059: 50/60
-    # with 50 + 0, 53/60 with 50 + 100, one contact either way).
-    barrier_position: float = 100.0
+    # the edge of the 5 cm ball. 0 here; Align's expert preset raises it (settings.TASK_PRESETS).
+    barrier_position: float = 0.0
 
     def __post_init__(self) -> None:
         with errors_as(MPPIConfigError):

@@ -18,7 +18,7 @@ from types import MappingProxyType
 from typing import Any
 
 from skygrip_agents.fsm import FSMConfig
-from skygrip_agents.mppi import MPPISettings
+from skygrip_agents.mppi import MPPICost, MPPISettings
 from skygrip_agents.perception.detection import DETECTOR_KINDS
 from skygrip_env import (
     HOVER_NORMAL,
@@ -136,9 +136,15 @@ TASK_PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType({
         "free_space_target": True,
         "fixed_target": (tuple(HOVER_TARGET), tuple(HOVER_NORMAL)),
     }),
-    # Approach and Align perceive or observe a real flower: the defaults.
+    # Approach and Align perceive or observe a real flower: the defaults, and on Align MPPI
+    # holds closer under the barriers (the position weight +100 times the barrier's scale; the
+    # heading weight 24 keeps its ratio to it). Wind 2 + 1.5 m/s, development seeds 5000-5099:
+    # Align 87/100 -> 94/100, 0 contacts either way; Approach 100/100 with 0 contacts ->
+    # 99/100 with 1, so Approach keeps the defaults.
     "SkyGrip-Approach": MappingProxyType({}),
-    "SkyGrip-Align": MappingProxyType({}),
+    "SkyGrip-Align": MappingProxyType({
+        "mppi": MPPISettings(cost=MPPICost(barrier_position=100.0, barrier_yaw=24.0)),
+    }),
 })
 
 

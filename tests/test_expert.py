@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -163,7 +165,10 @@ def test_for_env_applies_the_task_preset_then_the_overrides():
     hover = settings_for_env("SkyGrip-Hover-v0")
     assert hover.free_space_target
     assert hover.fixed_target == (tuple(skygrip_env.HOVER_TARGET), tuple(skygrip_env.HOVER_NORMAL))
-    assert settings_for_env("SkyGrip-Align-v0") == ExpertSettings()
+    assert settings_for_env("SkyGrip-Approach-v0") == ExpertSettings()
+    align = settings_for_env("SkyGrip-Align-v0")  # holds closer under the barriers
+    assert align.mppi.cost.barrier_position == 100.0 and align.mppi.cost.barrier_yaw == 24.0
+    assert dataclasses.replace(align, mppi=ExpertSettings().mppi) == ExpertSettings()
     assert not settings_for_env("SkyGrip-Hover-v0", free_space_target=False).free_space_target
     agent = ExpertAgent.for_env("SkyGrip-Hover-v0", solve_every=2)
     assert agent.settings.solve_every == 2 and agent.settings.free_space_target

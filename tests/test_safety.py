@@ -3,6 +3,8 @@ expert in strong gusts with and without them."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -145,8 +147,9 @@ def test_expert_keeps_facing_the_flower_in_gusts():
     """Development seeds 3005 and 3018, wind 2 m/s + gusts 1.5 m/s: without the barrier's heading
     weight the expert turned 60-85 deg away under the barriers, and its arm, reaching in the
     body's y-z plane, then reached sideways into the flower."""
-    for barrier_yaw, worst_allowed in ((MPPICost().barrier_yaw, 45.0), (0.0, None)):
-        cost = MPPICost(barrier_yaw=barrier_yaw)
+    preset = settings_for_env("SkyGrip-Align-v0").mppi.cost
+    for barrier_yaw, worst_allowed in ((preset.barrier_yaw, 45.0), (0.0, None)):
+        cost = dataclasses.replace(preset, barrier_yaw=barrier_yaw)
         settings = settings_for_env("SkyGrip-Align-v0", mppi=MPPISettings(cost=cost))
         env = gym.make("SkyGrip-Align-v0", wind_speed=2.0, gust_std=1.5)
         agent = ExpertAgent(settings, "state", "rates", env.unwrapped.control_dt)
