@@ -32,6 +32,6 @@ SkyGrip-Approach-v0:
   # The target starts 1-4 m away: squashed copies of target_rel and uav_vel
   # (skygrip_env.FineFeatures) keep the last centimetres visible after normalization.
   fine_features: true
-  # A soft barrier on the plate's clearance (reward_clearance, 2.5 cm margin): without it the
-  # PPO seeds touched the flower in 4-27% of report episodes, the plate's centre 2-3 cm out.
-  env_kwargs: {terminate_on_success: false, clearance_reward: 2.0}
+  # clearance_reward: 2.0 (a soft barrier on the plate's clearance) was tried with PPO and
+  # made it worse: 3 seeds 40 +- 45% success, 34% contacts (this recipe: 81 +- 13%, 18%).
+  env_kwargs: {terminate_on_success: false}
