@@ -84,8 +84,9 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
 
 
 def _recipe_label(run: Path) -> str:
-    """", heading frame, fine features, 400k steps" from the run's config.yml (empty without one): runs of one
-    algorithm under different recipes are different lines, not seeds of one."""
+    """", heading frame, fine features, 400k steps" from the run's config.yml (empty without one; also
+    HER and a clearance reward): runs of one algorithm under different recipes are different lines,
+    not seeds of one."""
     import yaml
 
     path = run / "config.yml"
@@ -98,6 +99,8 @@ def _recipe_label(run: Path) -> str:
     label = ", heading frame" if config.get("obs_frame") == "heading" else ""
     label += ", fine features" if config.get("fine_features") else ""
     label += ", HER" if config.get("her") else ""
+    weight = (config.get("env_kwargs") or {}).get("clearance_reward")
+    label += f", clearance reward {float(weight):g}" if weight else ""
     steps = config.get("total_timesteps")
     return label + (f", {int(steps) / 1e3:g}k steps" if steps else "")
 
