@@ -39,8 +39,8 @@ _FINE_SCALE = 0.01  # m
 _W_ACTION_RATE = 0.02  # per squared change of the normalized action
 _W_TILT = 0.1  # per (1 - cos tilt)
 # The clearance barrier: a soft margin before the plate touches a flower. Contacts of learned
-# policies came with the plate's centre 2-3 cm from the head (a tilted plate's corner first),
-# which the failure penalty alone, paid at the contact, does not steer away from.
+# policies came with the plate's centre 1.5-3.7 cm from the head (a tilted plate's corner
+# first). Tried with PPO on Approach at weight 2, it made learning worse (README).
 CLEARANCE_MARGIN = 0.025  # m
 _FAILURE_PENALTY = 10.0
 _SUCCESS_BONUS = 5.0
