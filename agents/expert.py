@@ -30,7 +30,7 @@ import numpy as np
 from skygrip_agents.arm import ArmController
 from skygrip_agents.delay import CommandDelay
 from skygrip_agents.fsm import MissionFSM, Mode
-from skygrip_agents.guidance import Guidance, Target
+from skygrip_agents.guidance import ARM_HANG, WEIGHT, Guidance, Target, ee_above, push_toward
 from skygrip_agents.mppi import MPPI
 from skygrip_agents.observer import DisturbanceObserver
 from skygrip_agents.settings import ExpertSettings, settings_for_env
@@ -45,7 +45,6 @@ _LEVEL_GAIN = 10.0  # 1/s, body rate per radian of tilt in RECOVER's level climb
 # RECOVER's level climb: climb rate (m/s) and braking (m/s^2) toward its height, the climb
 # rate's gain (1/s), and how near (m) to the height MPPI takes over again.
 _CLIMB_RATE, _CLIMB_BRAKE, _CLIMB_GAIN, _CLIMB_DONE = 1.5, 4.0, 8.0, 0.01
-_ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the body (< 0), arm straight
 # m: an end-effector this far above its target is above any flower head (radius <= 0.15 m,
 # the env's documented range) by the plate's half side and a margin.
 _ABOVE_ANY_HEAD = 0.20
@@ -281,14 +280,13 @@ class ExpertAgent:
 
     def _affordable_lean(self, ee: np.ndarray) -> float:
         """Lean (rad) away from the flower for RECOVER's climb: what resists the disturbance
-        estimate's push toward it, at most what swings the arm's tip (``_ARM_HANG`` below the
+        estimate's push toward it, at most what swings the arm's tip (``ARM_HANG`` below the
         body) to 1.5 cm of the flower's plane from where the end-effector ``ee`` (m, world) is."""
         target = self._target
-        toward = max(0.0, -float(np.dot(self._mppi.external_force, target.normal)))
-        needed = np.arctan2(toward, spec.TOTAL_MASS * spec.GRAVITY)
+        needed = np.arctan2(push_toward(self._mppi.external_force, target.normal), WEIGHT)
         face = target.position - self.settings.standoff * target.normal
         clearance = float(np.dot(ee - face, target.normal))
-        room = max(0.0, clearance - _ESCAPE_MARGIN) / -_ARM_HANG
+        room = max(0.0, clearance - _ESCAPE_MARGIN) / -ARM_HANG
         return float(min(needed, np.arcsin(min(room, 1.0))))
 
     def applied(self, action: np.ndarray) -> None:
@@ -316,8 +314,7 @@ class ExpertAgent:
         if target is not None and not self.settings.free_space_target and mode != Mode.SEARCH:
             face = target.position - self.settings.standoff * target.normal  # the flower's surface
             # Above the largest head (RECOVER's climb) the plane is no obstacle: MPPI may back off.
-            above = p[2] + _ARM_HANG - target.position[2] > _ABOVE_ANY_HEAD
-            if float(np.dot(p - face, target.normal)) > 0.0 and not above:
+            if float(np.dot(p - face, target.normal)) > 0.0 and ee_above(target, p) <= _ABOVE_ANY_HEAD:
                 calm, strong = self.settings.barrier_wind
                 wind = self._guidance.wind_level
                 scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)

@@ -29,9 +29,9 @@ from skygrip_agents.settings import ExpertSettings
 from skygrip_env import facing_yaw, quat_to_mat, standoff_uav_pos, wrap_angle, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
-__all__ = ["Guidance", "Standoff", "Target"]
+__all__ = ["ARM_HANG", "WEIGHT", "Guidance", "Standoff", "Target", "ee_above", "push_toward"]
 
-_ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the body (< 0), arm straight
+ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the body (< 0), arm straight
 # Per step: the wind level rises within a few steps of a gust and decays over ~2 s, so the
 # wind-dependent safety comes on at once and does not flicker between gusts.
 _WIND_ATTACK, _WIND_DECAY = 0.3, 0.01
@@ -71,6 +71,20 @@ class Standoff:
     def out(self, distance: float) -> np.ndarray:
         """The point ``distance`` (m) out from the standoff along the normal."""
         return self.uav + distance * self.normal
+
+
+#: N, the vehicle's weight: a push F toward the flower takes a lean atan(F / WEIGHT) away from it.
+WEIGHT = spec.TOTAL_MASS * spec.GRAVITY
+
+
+def push_toward(force: np.ndarray, normal: np.ndarray) -> float:
+    """The part (N, >= 0) of ``force`` (world) that pushes toward the flower facing ``normal``."""
+    return max(0.0, -float(np.dot(force, normal)))
+
+
+def ee_above(target: Target, p: np.ndarray) -> float:
+    """Height (m) of the end-effector, the UAV at ``p`` with the arm straight, above ``target``."""
+    return float(p[2] + ARM_HANG - target.position[2])
 
 
 class Guidance:
@@ -153,7 +167,7 @@ class Guidance:
         the disturbance estimate's push toward the flower, beyond the lean it has now.
 
         Holding against a push ``F`` toward the flower takes a lean ``atan(F / (m g))`` away
-        from it, which swings the arm's tip, ``_ARM_HANG`` below the body, toward the flower
+        from it, which swings the arm's tip, ``ARM_HANG`` below the body, toward the flower
         (0.5 cm per degree); the arm cannot move the end-effector along the body's x. The
         FSM sees the clearance less this swing times ``lean_lookahead``, so a gust that will
         take the end-effector into the flower starts RECOVER (a climb) before the lean does.
@@ -162,13 +176,12 @@ class Guidance:
         s = self.settings
         if s.lean_lookahead == 0.0 or quat is None or s.free_space_target:
             return 0.0
-        toward = max(0.0, -float(np.dot(self._force, normal)))
+        toward = push_toward(self._force, normal)
         if toward == 0.0:
             return 0.0
-        weight = spec.TOTAL_MASS * spec.GRAVITY
-        sin_needed = toward / math.hypot(toward, weight)
+        sin_needed = toward / math.hypot(toward, WEIGHT)
         sin_now = float(np.dot(quat_to_mat(np.asarray(quat, dtype=float))[:, 2], normal))  # leaning away: > 0
-        return -_ARM_HANG * s.lean_lookahead * max(0.0, sin_needed - sin_now)
+        return -ARM_HANG * s.lean_lookahead * max(0.0, sin_needed - sin_now)
 
     def _clearance(self, point: np.ndarray, flower_point: np.ndarray, normal: np.ndarray) -> float:
         """Distance (m) of ``point`` in front of the flower's disc plane (0 behind it)."""
@@ -219,7 +232,7 @@ class Guidance:
         climb = self.settings.recover_climb
         if mode != Mode.RECOVER or target is None or climb <= 0.0:
             return 0.0
-        return max(0.0, climb - (p[2] + _ARM_HANG - target.position[2]))
+        return max(0.0, climb - ee_above(target, p))
 
     def climbing(self, mode: Mode, target: Target | None, p: np.ndarray) -> bool:
         """Whether RECOVER is in its climb: the end-effector not yet half ``recover_climb``
