@@ -5,7 +5,7 @@
         [--resume runs/ppo/SkyGrip-Align-v0_1] [--no-progress]
     python train.py --algo bc --env SkyGrip-Align-v0 --dataset skygrip/align/expert-v0 [--epochs 60]
     python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40] [--beta 0.5]
-        [--fine-features]
+        [--fine-features] [--dataset skygrip/align/expert-v0]
     python train.py --algo student --env SkyGrip-Align-v0 [--rounds 8] [--episodes-per-round 30]
 
 ``bc`` and ``dagger`` (plain torch, state observations, :mod:`skygrip_agents.imitation`)
@@ -59,7 +59,8 @@ def build_parser() -> cli.ArgumentParser:
                    help="continue a run folder from its newest checkpoint (--timesteps extends it)")
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="env steps between checkpoints")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
-    p.add_argument("--dataset", help="bc: the Minari dataset id (scripts/collect_demos.py)")
+    p.add_argument("--dataset", help="bc: the Minari dataset id (scripts/collect_demos.py); dagger: start "
+                                     "the aggregate from it instead of round 0's expert flights")
     p.add_argument("--epochs", type=cli.positive_int,
                    help="bc / dagger: epochs per fit (60)")
     p.add_argument("--rounds", type=cli.positive_int, help="dagger: rounds (6); student: rounds (8)")
@@ -104,7 +105,8 @@ def _imitation(args) -> Path:
     return train_dagger(args.env, rounds=args.rounds, episodes_per_round=args.episodes_per_round,
                         beta=0.5 if args.beta is None else args.beta,
                         seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
-                        progress=not args.no_progress, epochs=args.epochs, fine_features=args.fine_features)
+                        progress=not args.no_progress, epochs=args.epochs, fine_features=args.fine_features,
+                        dataset_id=args.dataset)
 
 
 def main(argv: list[str] | None = None) -> Path:

@@ -8,8 +8,9 @@ not run with this stack.)
 * :func:`train_dagger` (Ross et al., 2011): the learner flies, the expert labels
   every state it visits (the expert runs alongside on the same observations, so its
   FSM, observer and plan follow the learner's trajectory), the labels are
-  aggregated and the policy refitted. Round 0 flies the expert itself; round ``i``
-  executes the expert's action with probability ``beta ** i``.
+  aggregated and the policy refitted. Round 0 flies the expert itself (or, given a
+  Minari dataset of it, starts from that dataset); round ``i`` executes the expert's
+  action with probability ``beta ** i``.
 
 Both write a run folder ``<out>/<algo>/<env>_<n>/`` with ``policy.pt`` (weights,
 observation statistics and the settings), ``config.yml``, ``args.yml`` and
@@ -208,14 +209,10 @@ def _check_state_env(env_id: str, env_kwargs: dict) -> None:
     gym.spec(env_id)  # an unknown id fails here
 
 
-def train_bc(env_id: str, dataset_id: str, *, seed: int = 0, obs_frame: str = "heading",
-             out: Path = Path("runs"), record: dict | None = None, fine_features: bool = False,
-             **fit_kwargs) -> Path:
-    """Behaviour cloning from the Minari dataset ``dataset_id``; returns the run folder."""
+def _dataset_pairs(env_id: str, dataset_id: str) -> tuple[np.ndarray, np.ndarray]:
+    """(states, actions) of the Minari dataset ``dataset_id``, which must be ``env_id``'s, state obs."""
     from skygrip_agents.demos import load_demos
-    from skygrip_agents.training import next_run_dir
 
-    check_obs_frame(obs_frame)
     dataset = load_demos(dataset_id)
     spec = dataset.spec.env_spec
     if spec is not None and spec.id != env_id:
@@ -225,7 +222,17 @@ def train_bc(env_id: str, dataset_id: str, *, seed: int = 0, obs_frame: str = "h
     for episode in dataset.iterate_episodes():
         states.append(np.asarray(episode.observations)[:-1])  # the observation each action answered
         actions.append(np.asarray(episode.actions))
-    states, actions = np.concatenate(states), np.concatenate(actions)
+    return np.concatenate(states), np.concatenate(actions)
+
+
+def train_bc(env_id: str, dataset_id: str, *, seed: int = 0, obs_frame: str = "heading",
+             out: Path = Path("runs"), record: dict | None = None, fine_features: bool = False,
+             **fit_kwargs) -> Path:
+    """Behaviour cloning from the Minari dataset ``dataset_id``; returns the run folder."""
+    from skygrip_agents.training import next_run_dir
+
+    check_obs_frame(obs_frame)
+    states, actions = _dataset_pairs(env_id, dataset_id)
     start = time.perf_counter()
     options = {**_DEFAULTS, **fit_kwargs}
     policy, loss = fit(states, actions, obs_frame=obs_frame, seed=seed, fine_features=fine_features,
@@ -269,10 +276,12 @@ def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: flo
 def train_dagger(env_id: str, *, rounds: int = 6, episodes_per_round: int = 40, beta: float = 0.5,
                  seed: int = 0, obs_frame: str = "heading", env_kwargs: dict | None = None,
                  out: Path = Path("runs"), record: dict | None = None, progress: bool = False,
-                 fine_features: bool = False, **fit_kwargs) -> Path:
+                 fine_features: bool = False, dataset_id: str | None = None, **fit_kwargs) -> Path:
     """DAgger with the classical expert as the teacher; returns the run folder.
 
     Episodes of round ``r`` use seeds ``seed + 1000 r + i`` (development seeds).
+    ``dataset_id`` (a Minari dataset of the expert on ``env_id``) replaces round 0's expert
+    flights: the aggregate starts from its (state, action) pairs, so round 0 is BC on it.
     ``round_log`` in ``config.yml`` lists each round's samples and the success of the
     episodes flown in it.
     """
@@ -293,26 +302,36 @@ def train_dagger(env_id: str, *, rounds: int = 6, episodes_per_round: int = 40, 
     options = {**_DEFAULTS, **fit_kwargs}
     settings = _settings("dagger", env_id, obs_frame, options["hidden"], {}, fine_features)
     states, labels, log = [], [], []
+    if dataset_id is not None:
+        if env_kwargs:
+            raise ConfigError("DAgger from a dataset flies the dataset's own env settings; drop env_kwargs")
+        data_states, data_actions = _dataset_pairs(env_id, dataset_id)
+        states, labels = list(data_states), list(data_actions)
     policy, learner, loss = None, None, float("nan")
     start = time.perf_counter()
     for r in range(rounds):
-        new_states, new_labels, successes = _rollouts(env_id, env_kwargs, expert_settings, learner,
-                                                      beta ** r if learner is not None else 1.0,
-                                                      episodes_per_round, seed + 1000 * r, rng)
-        states += new_states
-        labels += new_labels
+        flown = 0 if r == 0 and dataset_id is not None else episodes_per_round
+        successes = 0
+        if flown:
+            new_states, new_labels, successes = _rollouts(env_id, env_kwargs, expert_settings, learner,
+                                                          beta ** r if learner is not None else 1.0,
+                                                          flown, seed + 1000 * r, rng)
+            states += new_states
+            labels += new_labels
         policy, loss = fit(np.array(states), np.array(labels), obs_frame=obs_frame, seed=seed + r,
                            fine_features=fine_features, **options)
         learner = _InMemoryAgent(policy, obs_frame, fine_features)
-        log.append({"round": r, "samples": len(states), "episodes": episodes_per_round,
-                    "success_flown": successes / episodes_per_round,
+        log.append({"round": r, "samples": len(states), "episodes": flown,
+                    "success_flown": successes / flown if flown else None,
                     "expert_share": 1.0 if r == 0 else beta ** r, "loss": loss})
         if progress:
-            print(f"dagger {env_id} round {r}: {len(states)} samples, success of the episodes flown "
-                  f"{successes}/{episodes_per_round}, loss {loss:.4f}", flush=True)
+            source = (f"success of the episodes flown {successes}/{flown}" if flown
+                      else f"dataset {dataset_id}")
+            print(f"dagger {env_id} round {r}: {len(states)} samples, {source}, loss {loss:.4f}", flush=True)
     wall = time.perf_counter() - start
     run = next_run_dir(Path(out), "dagger", env_id)
     settings.update({"rounds": rounds, "episodes_per_round": episodes_per_round, "beta": beta, "seed": seed,
+                     "dataset": dataset_id,
                      "env_kwargs": env_kwargs, "final_loss": loss, "round_log": log,
                      **{k: v for k, v in options.items() if k != "hidden"}})
     record = record or dict(algo="dagger", env=env_id, seed=seed, rounds=rounds,

@@ -59,6 +59,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         hold_time: float | None = None,
         terminate_on_success: bool = True,
         clearance_reward: float = 0.0,
+        facing_reward: float = 0.0,
         wind_speed: float | None = None,
         gust_std: float | None = None,
         gust_time_constant: float = 1.0,
@@ -91,6 +92,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self.hold_time = float(args["hold_time"])
         self.terminate_on_success = bool(terminate_on_success)
         self.clearance_reward = float(clearance_reward)
+        self.facing_reward = float(facing_reward)
         self.state_noise_std = float(state_noise_std)
         self.depth_noise_std = float(args["depth_noise_std"])
         self.depth_missing_prob = float(args["depth_missing_prob"])
@@ -367,7 +369,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             terms = {
                 **rewards.goal_terms(error),
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
-                                      self._clearance_term()),
+                                      self._clearance_term(), self._facing_term()),
             }
         terms = {k: float(v) for k, v in terms.items()}
         return float(sum(terms.values())), terms
@@ -379,6 +381,13 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         d = self.data
         clearance = plate_clearance(d.site_xpos[self._ee_site], d.site_xmat[self._ee_site], self._head_fronts)
         return rewards.clearance_penalty(clearance, self.clearance_reward)
+
+    def _facing_term(self) -> float:
+        """``reward_facing``: the plate's normal against the flower's (0 without the weight)."""
+        if self.facing_reward == 0.0:
+            return 0.0
+        plate_normal = self.data.site_xmat[self._ee_site].reshape(3, 3)[:, 0]  # the tip frame's x
+        return rewards.facing_penalty(plate_normal, self._target_normal, self.facing_reward)
 
     def _compute_reward(self, achieved_goal, desired_goal, info):
         """Goal-conditioned reward (obs_mode="goal"), vectorized over leading dims.

@@ -10,6 +10,9 @@ Dense reward (per agent step)::
     reward_clearance    -w * max(0, 1 - c / 0.025 m)^2   c = the plate's clearance to the
                         nearest flower head (its nearest corner); w = the env's
                         ``clearance_reward`` (default 0: off)
+    reward_facing       -w * (1 - cos a)                  a = angle between the plate's normal
+                        and the direction into the flower (-target_normal); w = the
+                        env's ``facing_reward`` (default 0: off)
     reward_failure      -10 on crash, flower contact, leaving the room, non-finite physics
     reward_success      once, when the hold completes: +5, or, when that ends the
                         episode, the goal reward of a perfect hold for the steps left
@@ -42,11 +45,15 @@ _W_TILT = 0.1  # per (1 - cos tilt)
 # policies came with the plate's centre 1.5-3.7 cm from the head (a tilted plate's corner
 # first). Tried with PPO on Approach at weight 2, it made learning worse (README).
 CLEARANCE_MARGIN = 0.025  # m
+# The facing term: a phased array pollinates along its normal, and a plate turned away from
+# the flower brings a corner nearer it. PPO on Approach held with the body (and so the
+# plate) turned 10-75 deg from the flower; the expert holds within 6 deg (README).
 _FAILURE_PENALTY = 10.0
 _SUCCESS_BONUS = 5.0
 
 #: The terms that do not depend on the goal (``compute_reward`` reads them from info).
-OTHER_TERMS = ("reward_action_rate", "reward_tilt", "reward_clearance", "reward_failure", "reward_success")
+OTHER_TERMS = ("reward_action_rate", "reward_tilt", "reward_clearance", "reward_facing", "reward_failure",
+               "reward_success")
 
 
 def goal_error(achieved_goal, desired_goal) -> np.ndarray:
@@ -83,14 +90,25 @@ def clearance_penalty(clearance: float, weight: float) -> float:
     return -weight * inside * inside
 
 
+def facing_penalty(plate_normal: np.ndarray, target_normal: np.ndarray, weight: float) -> float:
+    """``reward_facing``: ``-weight (1 - cos a)``, ``a`` the angle between the plate's outward
+    normal ``plate_normal`` and ``-target_normal`` (the flower faces out along its normal)."""
+    if weight == 0.0:
+        return 0.0
+    cos = -float(np.dot(plate_normal, target_normal)) / max(
+        float(np.linalg.norm(plate_normal) * np.linalg.norm(target_normal)), 1e-12)
+    return -weight * (1.0 - cos)
+
+
 def other_terms(action: np.ndarray, prev_action: np.ndarray, tilt: float, failed: bool,
-                success_reward: float, clearance: float = 0.0) -> dict[str, float]:
-    """The goal-independent dense terms, keyed as :data:`OTHER_TERMS` (``clearance``: the
-    already weighted ``reward_clearance``)."""
+                success_reward: float, clearance: float = 0.0, facing: float = 0.0) -> dict[str, float]:
+    """The goal-independent dense terms, keyed as :data:`OTHER_TERMS` (``clearance``, ``facing``:
+    the already weighted ``reward_clearance`` and ``reward_facing``)."""
     return {
         "reward_action_rate": -_W_ACTION_RATE * float(np.sum((action - prev_action) ** 2)),
         "reward_tilt": -_W_TILT * tilt,
         "reward_clearance": clearance,
+        "reward_facing": facing,
         "reward_failure": -_FAILURE_PENALTY if failed else 0.0,
         "reward_success": success_reward,
     }

@@ -115,7 +115,9 @@ _COMMON_DOC = """
     (0.5 exp(-(e / 0.05 m)^2)), ``reward_fine`` (0.5 exp(-(e / 0.01 m)^2)), ``reward_action_rate`` (-0.02 |a - a_prev|^2),
     ``reward_tilt`` (-0.1 (1 - cos tilt)), ``reward_clearance`` (-w max(0, 1 - c / 0.025 m)^2,
     c = the clearance of the end-effector plate's nearest corner to a flower head,
-    w = ``clearance_reward``, 0 by default), ``reward_failure`` (-10 on crash,
+    w = ``clearance_reward``, 0 by default), ``reward_facing`` (-w (1 - cos a), a = the angle
+    between the plate's normal and the direction into the flower, w = ``facing_reward``, 0 by
+    default), ``reward_failure`` (-10 on crash,
     flower contact, leaving the room or non-finite physics) and ``reward_success``
     (once, when the hold completes: +5, or, when that ends the episode, 2.0 per
     step left before the registered ``max_episode_steps``, at least 5). The goal terms are
