@@ -85,8 +85,8 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
 
 def _recipe_label(run: Path) -> str:
     """", heading frame, fine features, 400k steps" from the run's config.yml (empty without one; also
-    HER and a clearance reward): runs of one algorithm under different recipes are different lines,
-    not seeds of one."""
+    HER and the clearance and facing rewards): runs of one algorithm under different recipes are
+    different lines, not seeds of one."""
     import yaml
 
     path = run / "config.yml"
@@ -99,8 +99,10 @@ def _recipe_label(run: Path) -> str:
     label = ", heading frame" if config.get("obs_frame") == "heading" else ""
     label += ", fine features" if config.get("fine_features") else ""
     label += ", HER" if config.get("her") else ""
-    weight = (config.get("env_kwargs") or {}).get("clearance_reward")
-    label += f", clearance reward {float(weight):g}" if weight else ""
+    env_kwargs = config.get("env_kwargs") or {}
+    for key in ("clearance_reward", "facing_reward"):
+        weight = env_kwargs.get(key)
+        label += f", {key.replace('_', ' ')} {float(weight):g}" if weight else ""
     steps = config.get("total_timesteps")
     return label + (f", {int(steps) / 1e3:g}k steps" if steps else "")
 

@@ -86,15 +86,17 @@ def test_cli_errors_are_one_line(tmp_path, make, message):
 
 
 def test_recipes_are_separate_lines(tmp_path):
-    """Runs of one algorithm with another frame, fine features, HER, clearance reward or budget are not
-    seeds of one line."""
+    """Runs of one algorithm with another frame, fine features, HER, clearance or facing reward or budget
+    are not seeds of one line."""
     runs = tmp_path / "runs"
     env = "SkyGrip-Approach-v0"
     recipes = [{"obs_frame": "heading", "total_timesteps": 1000},
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000},
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000},
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
-                "env_kwargs": {"terminate_on_success": False, "clearance_reward": 2.0}}]
+                "env_kwargs": {"terminate_on_success": False, "clearance_reward": 2.0}},
+               {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
+                "env_kwargs": {"terminate_on_success": False, "facing_reward": 1.0}}]
     for n, config in enumerate(recipes, start=1):
         run = _fake_run(runs, "ppo", env, n, seed=n, success=[[0, 1], [1, 1]])
         (run / "config.yml").write_text(yaml.safe_dump(config))
@@ -105,4 +107,5 @@ def test_recipes_are_separate_lines(tmp_path):
     assert lines == {"ppo, heading frame, 1k steps": [1],
                      "ppo, heading frame, fine features, 1k steps": [2, 3],
                      "ppo, heading frame, fine features, clearance reward 2, 1k steps": [4],
+                     "ppo, heading frame, fine features, facing reward 1, 1k steps": [5],
                      "tqc, HER, 1k steps": [0]}
