@@ -87,6 +87,20 @@ def test_bc_trains_from_a_minari_dataset(tmp_path, monkeypatch):
     assert yaml.safe_load((run / "timing.yml").read_text())["samples"] > 50
     with pytest.raises(ConfigError, match="recorded on SkyGrip-Align-v0, not SkyGrip-Hover-v0"):
         train_bc("SkyGrip-Hover-v0", "skygrip/align/bc-unit-v0", out=tmp_path)
+    # DAgger from the same dataset: round 0 is BC on it (nothing flown), round 1 adds the
+    # learner's own episode to the dataset's pairs.
+    samples = yaml.safe_load((run / "timing.yml").read_text())["samples"]
+    run = train_dagger("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, out=tmp_path, epochs=1,
+                       dataset_id="skygrip/align/bc-unit-v0")
+    log = yaml.safe_load((run / "config.yml").read_text())["round_log"]
+    assert log[0]["samples"] == samples and log[0]["episodes"] == 0 and log[0]["success_flown"] is None
+    assert log[1]["episodes"] == 1 and log[1]["samples"] > samples
+    assert load_policy(run / "policy.pt")[1]["dataset"] == "skygrip/align/bc-unit-v0"
+    with pytest.raises(ConfigError, match="recorded on SkyGrip-Align-v0, not SkyGrip-Hover-v0"):
+        train_dagger("SkyGrip-Hover-v0", rounds=1, out=tmp_path, dataset_id="skygrip/align/bc-unit-v0")
+    with pytest.raises(ConfigError, match="drop env_kwargs"):
+        train_dagger("SkyGrip-Align-v0", rounds=1, out=tmp_path, env_kwargs={"wind_speed": 1.0},
+                     dataset_id="skygrip/align/bc-unit-v0")
 
 
 def test_train_py_bc_needs_a_dataset(tmp_path):
