@@ -60,6 +60,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         terminate_on_success: bool = True,
         clearance_reward: float = 0.0,
         facing_reward: float = 0.0,
+        approach_reward: float = 0.0,
         wind_speed: float | None = None,
         gust_std: float | None = None,
         gust_time_constant: float = 1.0,
@@ -93,6 +94,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self.terminate_on_success = bool(terminate_on_success)
         self.clearance_reward = float(clearance_reward)
         self.facing_reward = float(facing_reward)
+        self.approach_reward = float(approach_reward)
         self.state_noise_std = float(state_noise_std)
         self.depth_noise_std = float(args["depth_noise_std"])
         self.depth_missing_prob = float(args["depth_missing_prob"])
@@ -350,7 +352,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         limit = self._episode_limit()
         if not (self.terminate_on_success and limit):
             return rewards.success_bonus(None)
-        return rewards.success_bonus(max(limit - self._steps, 0))
+        return rewards.success_bonus(max(limit - self._steps, 0), self.approach_reward)
 
     def _get_reward(self, info: dict, a: np.ndarray, prev_action: np.ndarray, failed: bool,
                     just_succeeded: bool):
@@ -367,7 +369,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         else:
             tilt = 1.0 - float(self.data.xmat[self._body_id][8])
             terms = {
-                **rewards.goal_terms(error),
+                **rewards.goal_terms(error, self.approach_reward),
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
                                       self._clearance_term(), self._facing_term()),
             }
@@ -408,7 +410,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             failed = (error > self.success_threshold) | (from_info("flower_contact") > 0.0)
             return -failed.astype(np.float64)
         reward = 0.0
-        for term in rewards.goal_terms(error).values():
+        for term in rewards.goal_terms(error, self.approach_reward).values():
             reward = reward + term
         for key in rewards.OTHER_TERMS:
             reward = reward + from_info(key)

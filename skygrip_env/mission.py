@@ -75,8 +75,8 @@ class PollinateEnv(SkyGripEnv):
     ## Rewards
 
     ``reward_type="dense"``: the one-flower goal terms (``reward_distance``,
-    ``reward_precision``, ``reward_fine``) on the current target, plus
-    ``reward_progress`` = 2.0 per pollinated flower on every step (the goal reward
+    ``reward_precision``, ``reward_fine``, ``reward_approach``) on the current target, plus
+    ``reward_progress`` = 2.0 (+ ``approach_reward``) per pollinated flower on every step (the goal reward
     of a perfect hold, so a flower done stays worth as much as holding it, and the
     sooner it is done the more it pays: this is the time term), ``reward_pollination``
     (+5 on the step a flower is pollinated), ``reward_action_rate``, ``reward_tilt``,
@@ -306,8 +306,8 @@ class PollinateEnv(SkyGripEnv):
             error = np.asarray(info.get("ee_error_pollinated", info["ee_error"]))
             tilt = 1.0 - float(self.data.xmat[self._body_id][8])
             terms = {
-                **rewards.goal_terms(error),
-                "reward_progress": rewards.MAX_GOAL_REWARD * done,
+                **rewards.goal_terms(error, self.approach_reward),
+                "reward_progress": (rewards.MAX_GOAL_REWARD + self.approach_reward) * done,
                 "reward_pollination": rewards.success_bonus(None) * self._just_done,
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
                                       self._clearance_term(), self._facing_term()),
@@ -320,7 +320,7 @@ class PollinateEnv(SkyGripEnv):
             return 0.0
         if not self.terminate_on_success:
             return rewards.success_bonus(None)
-        per_step = rewards.MAX_GOAL_REWARD * (self.num_flowers + 1)
+        per_step = (rewards.MAX_GOAL_REWARD + self.approach_reward) * (self.num_flowers + 1)
         return max(rewards.success_bonus(None), per_step * max(self._max_steps - self._steps, 0))
 
     # ------------------------------------------------------------------ observation

@@ -5,6 +5,8 @@ Dense reward (per agent step)::
     reward_distance     +1.0 * (1 - tanh(e / 0.3 m))   e = end-effector error (m)
     reward_precision    +0.5 * exp(-(e / 0.05 m)^2)
     reward_fine         +0.5 * exp(-(e / 0.01 m)^2)       sub-centimetre precision
+    reward_approach     +w * (1 - tanh(e / 2 m))          w = the env's ``approach_reward``
+                        (default 0: off): a slope out to metres, where the terms above are flat
     reward_action_rate  -0.02 * |a - a_prev|^2          normalized actions
     reward_tilt         -0.1 * (1 - cos tilt)
     reward_clearance    -w * max(0, 1 - c / 0.025 m)^2   c = the plate's clearance to the
@@ -16,13 +18,13 @@ Dense reward (per agent step)::
     reward_failure      -10 on crash, flower contact, leaving the room, non-finite physics
     reward_success      once, when the hold completes: +5, or, when that ends the
                         episode, the goal reward of a perfect hold for the steps left
-                        (2.0 per step, at least 5)
+                        (2.0 + w_approach per step, at least 5)
 
 The goal terms are positive, so ending an episode early (a crash, touching the
 flower) always forfeits reward, and the success bonus makes ending it by success
 worth at least as much as holding on to the end.
 
-The goal-dependent terms (distance, precision) are what ``compute_reward``
+The goal-dependent terms (distance, precision, fine, approach) are what ``compute_reward``
 recomputes for relabelled goals; the others it reads from ``info``.
 """
 
@@ -39,6 +41,8 @@ _PRECISION_SCALE = 0.05  # m
 # at ~2 cm (its slope is small there); this one pays for the last centimetre.
 _W_FINE = 0.5
 _FINE_SCALE = 0.01  # m
+# The approach term's scale: Approach starts 1-4 m out, where 1 - tanh(e / 0.3 m) < 4e-5.
+APPROACH_SCALE = 2.0  # m
 _W_ACTION_RATE = 0.02  # per squared change of the normalized action
 _W_TILT = 0.1  # per (1 - cos tilt)
 # The clearance barrier: a soft margin before the plate touches a flower. Contacts of learned
@@ -62,24 +66,27 @@ def goal_error(achieved_goal, desired_goal) -> np.ndarray:
     return np.linalg.norm(diff, axis=-1)
 
 
-def goal_terms(error: np.ndarray) -> dict[str, np.ndarray]:
-    """Distance and precision terms for end-effector error(s) ``error`` (m)."""
+def goal_terms(error: np.ndarray, approach: float = 0.0) -> dict[str, np.ndarray]:
+    """Distance and precision terms for end-effector error(s) ``error`` (m); ``approach`` is the
+    weight of ``reward_approach`` (the env's ``approach_reward``)."""
     return {
         "reward_distance": _W_DISTANCE * (1.0 - np.tanh(error / _DISTANCE_SCALE)),
         "reward_precision": _W_PRECISION * np.exp(-((error / _PRECISION_SCALE) ** 2)),
         "reward_fine": _W_FINE * np.exp(-((error / _FINE_SCALE) ** 2)),
+        "reward_approach": approach * (1.0 - np.tanh(error / APPROACH_SCALE)),
     }
 
 
-#: Largest goal reward of one step (zero error).
+#: Largest goal reward of one step (zero error), without the approach term.
 MAX_GOAL_REWARD = _W_DISTANCE + _W_PRECISION + _W_FINE
 
 
-def success_bonus(steps_left: int | None) -> float:
-    """``reward_success`` when the hold completes; ``steps_left`` if that ends the episode."""
+def success_bonus(steps_left: int | None, approach: float = 0.0) -> float:
+    """``reward_success`` when the hold completes; ``steps_left`` if that ends the episode
+    (``approach``: the approach term's weight, part of a perfect hold's reward)."""
     if steps_left is None:
         return _SUCCESS_BONUS
-    return max(_SUCCESS_BONUS, MAX_GOAL_REWARD * steps_left)
+    return max(_SUCCESS_BONUS, (MAX_GOAL_REWARD + approach) * steps_left)
 
 
 def clearance_penalty(clearance: float, weight: float) -> float:

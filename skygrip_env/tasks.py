@@ -112,14 +112,15 @@ _COMMON_DOC = """
 
     ``reward_type="dense"``: the sum of ``info["reward_distance"]``
     (1 - tanh(e / 0.3 m) for end-effector error e), ``reward_precision``
-    (0.5 exp(-(e / 0.05 m)^2)), ``reward_fine`` (0.5 exp(-(e / 0.01 m)^2)), ``reward_action_rate`` (-0.02 |a - a_prev|^2),
+    (0.5 exp(-(e / 0.05 m)^2)), ``reward_fine`` (0.5 exp(-(e / 0.01 m)^2)), ``reward_approach``
+    (w (1 - tanh(e / 2 m)), w = ``approach_reward``, 0 by default), ``reward_action_rate`` (-0.02 |a - a_prev|^2),
     ``reward_tilt`` (-0.1 (1 - cos tilt)), ``reward_clearance`` (-w max(0, 1 - c / 0.025 m)^2,
     c = the clearance of the end-effector plate's nearest corner to a flower head,
     w = ``clearance_reward``, 0 by default), ``reward_facing`` (-w (1 - cos a), a = the angle
     between the plate's normal and the direction into the flower, w = ``facing_reward``, 0 by
     default), ``reward_failure`` (-10 on crash,
     flower contact, leaving the room or non-finite physics) and ``reward_success``
-    (once, when the hold completes: +5, or, when that ends the episode, 2.0 per
+    (once, when the hold completes: +5, or, when that ends the episode, 2.0 (+ ``approach_reward``) per
     step left before the registered ``max_episode_steps``, at least 5). The goal terms are
     positive, so ending an episode early never pays. ``reward_type="sparse"``:
     ``reward_sparse`` = 0 within ``success_threshold`` else -1.

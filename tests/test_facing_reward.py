@@ -1,4 +1,4 @@
-"""The dense reward's facing term (``facing_reward``): formula, the plate's own normal, default off."""
+"""The dense reward's facing and approach terms (``facing_reward``, ``approach_reward``), off by default."""
 
 import math
 
@@ -50,3 +50,28 @@ def test_the_facing_term_is_off_by_default(make_env, place_vehicle, hover_action
 def test_facing_reward_is_validated(make_env, bad):
     with pytest.raises(ConfigError, match="facing_reward"):
         make_env("SkyGrip-Align-v0", facing_reward=bad)
+
+
+def test_the_approach_term_slopes_out_to_metres_and_is_recomputed_for_relabelled_goals(make_env):
+    from skygrip_env.rewards import goal_terms
+
+    far = goal_terms(np.array([1.5, 3.0]), approach=0.5)
+    assert far["reward_distance"][0] < 1e-3  # the distance term is flat out there
+    assert far["reward_approach"] == pytest.approx(0.5 * (1.0 - np.tanh(np.array([1.5, 3.0]) / 2.0)))
+    assert far["reward_approach"][0] - far["reward_approach"][1] > 0.1  # ... this one is not
+    assert goal_terms(np.array([1.5]))["reward_approach"] == 0.0  # off by default
+    env = make_env("SkyGrip-Approach-v0", obs_mode="goal", approach_reward=0.5)
+    obs, _ = env.reset(seed=3)
+    for _ in range(3):
+        obs, reward, _, _, info = env.step(env.action_space.sample() * 0.0)
+    assert info["reward_approach"] > 0.0
+    recomputed = env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+    assert recomputed == pytest.approx(reward, abs=1e-9)
+    moved = 2.0 * obs["desired_goal"] - obs["achieved_goal"]  # a relabelled goal twice as far
+    assert env.unwrapped.compute_reward(obs["achieved_goal"], moved, info) < reward
+
+
+@pytest.mark.parametrize("bad", [-1.0, 11.0])
+def test_approach_reward_is_validated(make_env, bad):
+    with pytest.raises(ConfigError, match="approach_reward"):
+        make_env("SkyGrip-Approach-v0", approach_reward=bad)
