@@ -27,7 +27,8 @@ SkyGrip-Align-v0:
   obs_frame: heading
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
-  total_timesteps: 1500000
+  # 1.5M steps before approach_reward; with it a pilot (seed 1) was at 80-90% from 300k.
+  total_timesteps: 600000
   obs_frame: heading
   # The target starts 1-4 m away: squashed copies of target_rel and uav_vel
   # (skygrip_env.FineFeatures) keep the last centimetres visible after normalization.
@@ -35,5 +36,6 @@ SkyGrip-Approach-v0:
   # clearance_reward: 2.0 (a soft barrier on the plate's clearance) was tried with PPO and
   # made it worse: 3 seeds 40 +- 45% success, 34% contacts (without it: 81 +- 13%, 18%).
   # Without facing_reward, PPO held with the body and plate turned 10-75 deg from the flower
-  # (the expert: within 6 deg), which brings a plate corner into it.
-  env_kwargs: {terminate_on_success: false, facing_reward: 1.0}
+  # (the expert: within 6 deg), which brings a plate corner into it. Without approach_reward
+  # (the distance term is flat beyond ~1 m) one seed in three hovered 1.4-1.9 m out for 1.5M steps.
+  env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0}

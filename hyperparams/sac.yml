@@ -34,5 +34,6 @@ SkyGrip-Approach-v0:
   # clearance_reward: 2.0 (a soft barrier on the plate's clearance) was tried with PPO and
   # made it worse: 3 seeds 40 +- 45% success, 34% contacts (without it: 81 +- 13%, 18%).
   # Without facing_reward, PPO held with the body and plate turned 10-75 deg from the flower
-  # (the expert: within 6 deg), which brings a plate corner into it.
-  env_kwargs: {terminate_on_success: false, facing_reward: 1.0}
+  # (the expert: within 6 deg), which brings a plate corner into it; approach_reward: the
+  # distance term is flat beyond ~1 m (as the PPO recipe).
+  env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0}
