@@ -96,7 +96,9 @@ def test_recipes_are_separate_lines(tmp_path):
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
                 "env_kwargs": {"terminate_on_success": False, "clearance_reward": 2.0}},
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
-                "env_kwargs": {"terminate_on_success": False, "facing_reward": 1.0}}]
+                "env_kwargs": {"terminate_on_success": False, "facing_reward": 1.0}},
+               {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
+                "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0}}]
     for n, config in enumerate(recipes, start=1):
         run = _fake_run(runs, "ppo", env, n, seed=n, success=[[0, 1], [1, 1]])
         (run / "config.yml").write_text(yaml.safe_dump(config))
@@ -108,4 +110,5 @@ def test_recipes_are_separate_lines(tmp_path):
                      "ppo, heading frame, fine features, 1k steps": [2, 3],
                      "ppo, heading frame, fine features, clearance reward 2, 1k steps": [4],
                      "ppo, heading frame, fine features, facing reward 1, 1k steps": [5],
+                     "ppo, heading frame, fine features, facing reward 1, approach reward 1, 1k steps": [6],
                      "tqc, HER, 1k steps": [0]}
