@@ -49,9 +49,6 @@ _W_TILT = 0.1  # per (1 - cos tilt)
 # policies came with the plate's centre 1.5-3.7 cm from the head (a tilted plate's corner
 # first). Tried with PPO on Approach at weight 2, it made learning worse (README).
 CLEARANCE_MARGIN = 0.025  # m
-# The facing term: a phased array pollinates along its normal, and a plate turned away from
-# the flower brings a corner nearer it. PPO on Approach held with the body (and so the
-# plate) turned 10-75 deg from the flower; the expert holds within 6 deg (README).
 _FAILURE_PENALTY = 10.0
 _SUCCESS_BONUS = 5.0
 
@@ -99,7 +96,11 @@ def clearance_penalty(clearance: float, weight: float) -> float:
 
 def facing_penalty(plate_normal: np.ndarray, target_normal: np.ndarray, weight: float) -> float:
     """``reward_facing``: ``-weight (1 - cos a)``, ``a`` the angle between the plate's outward
-    normal ``plate_normal`` and ``-target_normal`` (the flower faces out along its normal)."""
+    normal ``plate_normal`` and ``-target_normal`` (the flower faces out along its normal).
+
+    A phased array pollinates along its normal, and a plate turned from the flower brings a
+    corner nearer it: PPO on Approach held with the body (and so the plate) turned 10-75 deg
+    from the flower, the expert within 6 deg (README)."""
     if weight == 0.0:
         return 0.0
     cos = -float(np.dot(plate_normal, target_normal)) / max(
