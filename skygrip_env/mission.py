@@ -307,7 +307,7 @@ class PollinateEnv(SkyGripEnv):
             tilt = 1.0 - float(self.data.xmat[self._body_id][8])
             terms = {
                 **rewards.goal_terms(error, self.approach_reward),
-                "reward_progress": (rewards.MAX_GOAL_REWARD + self.approach_reward) * done,
+                "reward_progress": rewards.max_goal_reward(self.approach_reward) * done,
                 "reward_pollination": rewards.success_bonus(None) * self._just_done,
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
                                       self._clearance_term(), self._facing_term()),
@@ -320,7 +320,7 @@ class PollinateEnv(SkyGripEnv):
             return 0.0
         if not self.terminate_on_success:
             return rewards.success_bonus(None)
-        per_step = (rewards.MAX_GOAL_REWARD + self.approach_reward) * (self.num_flowers + 1)
+        per_step = rewards.max_goal_reward(self.approach_reward) * (self.num_flowers + 1)
         return max(rewards.success_bonus(None), per_step * max(self._max_steps - self._steps, 0))
 
     # ------------------------------------------------------------------ observation

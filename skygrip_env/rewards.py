@@ -74,8 +74,9 @@ def goal_terms(error: np.ndarray, approach: float = 0.0) -> dict[str, np.ndarray
     }
 
 
-#: Largest goal reward of one step (zero error), without the approach term.
-MAX_GOAL_REWARD = _W_DISTANCE + _W_PRECISION + _W_FINE
+def max_goal_reward(approach: float = 0.0) -> float:
+    """Largest goal reward of one step (zero error), ``approach`` the approach term's weight."""
+    return _W_DISTANCE + _W_PRECISION + _W_FINE + approach
 
 
 def success_bonus(steps_left: int | None, approach: float = 0.0) -> float:
@@ -83,7 +84,7 @@ def success_bonus(steps_left: int | None, approach: float = 0.0) -> float:
     (``approach``: the approach term's weight, part of a perfect hold's reward)."""
     if steps_left is None:
         return _SUCCESS_BONUS
-    return max(_SUCCESS_BONUS, (MAX_GOAL_REWARD + approach) * steps_left)
+    return max(_SUCCESS_BONUS, max_goal_reward(approach) * steps_left)
 
 
 def clearance_penalty(clearance: float, weight: float) -> float:

@@ -46,12 +46,6 @@ def test_the_facing_term_is_off_by_default(make_env, place_vehicle, hover_action
     assert info["reward_facing"] == 0.0
 
 
-@pytest.mark.parametrize("bad", [-0.1, 10.5, "yes"])
-def test_facing_reward_is_validated(make_env, bad):
-    with pytest.raises(ConfigError, match="facing_reward"):
-        make_env("SkyGrip-Align-v0", facing_reward=bad)
-
-
 def test_the_approach_term_slopes_out_to_metres_and_is_recomputed_for_relabelled_goals(make_env):
     from skygrip_env.rewards import goal_terms
 
@@ -71,7 +65,9 @@ def test_the_approach_term_slopes_out_to_metres_and_is_recomputed_for_relabelled
     assert env.unwrapped.compute_reward(obs["achieved_goal"], moved, info) < reward
 
 
-@pytest.mark.parametrize("bad", [-1.0, 11.0])
-def test_approach_reward_is_validated(make_env, bad):
-    with pytest.raises(ConfigError, match="approach_reward"):
-        make_env("SkyGrip-Approach-v0", approach_reward=bad)
+@pytest.mark.parametrize(("key", "bad"), [("facing_reward", -0.1), ("facing_reward", 10.5),
+                                          ("facing_reward", "yes"), ("approach_reward", -1.0),
+                                          ("approach_reward", 11.0)])
+def test_the_weights_are_validated(make_env, key, bad):
+    with pytest.raises(ConfigError, match=key):
+        make_env("SkyGrip-Approach-v0", **{key: bad})
