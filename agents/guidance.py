@@ -106,6 +106,7 @@ class Guidance:
         self._ref: np.ndarray | None = None  # m, world
         self._wind = 0.0  # N, low-passed magnitude of the disturbance estimate
         self._force = np.zeros(3)  # N, world: the latest disturbance estimate
+        self._creep = False  # goal(): APPROACH's last leg at align_speed (not yet facing the flower)
 
     def restart(self) -> None:
         """A new target mid-episode: the reference restarts at the UAV; the wind level stays."""
@@ -196,11 +197,13 @@ class Guidance:
 
         SEARCH (or no target): turn on the spot at ``search_yaw_rate`` at
         ``search_altitude``. APPROACH: the pre-standoff point (the standoff once
-        the UAV is in front of the flower and near it). RECOVER: ``recover_climb`` up
+        the UAV is in front of the flower and near it; :meth:`reference` walks that last
+        leg at ``align_speed`` while the UAV does not yet face the flower). RECOVER: ``recover_climb`` up
         until the end-effector is above the target, then also ``recover_backoff`` out
         along the normal. ALIGN, HOLD, DONE: the standoff (:attr:`hold_offset` out).
         """
         s = self.settings
+        self._creep = False
         if target is None or mode == Mode.SEARCH:
             if self._search_yaw is None:
                 self._search_yaw = yaw_of_quat(quat)
@@ -214,6 +217,10 @@ class Guidance:
             # Arriving from the front: keep the pre-standoff point while still far.
             if np.linalg.norm(p - p_des) < s.approach_offset and np.dot(p - p_des, target.normal) > -0.02:
                 goal = p_des
+                # The FSM starts ALIGN (and its align_speed) only facing the flower; a vehicle
+                # still turning at the pre-standoff point would otherwise fly the last 30 cm at
+                # approach_speed onto a target that a camera estimate may place 2 cm too deep.
+                self._creep = abs(wrap_angle(yaw_of_quat(quat) - standoff.yaw)) >= s.fsm.align_heading_tol
         elif mode == Mode.RECOVER:
             goal = standoff.out(s.recover_backoff)
             if s.recover_climb > 0.0:
@@ -245,13 +252,15 @@ class Guidance:
 
         A goal that jumps (pre-standoff -> standoff) would make MPPI overshoot
         into the flower; the reference walks there at ``align_speed`` instead
-        (``approach_speed`` in APPROACH and SEARCH), at most ``carrot_distance``
-        ahead of the UAV.
+        (``approach_speed`` in APPROACH and SEARCH, but ``align_speed`` on APPROACH's
+        last leg while the vehicle does not yet face the flower, see :meth:`goal`), at most
+        ``carrot_distance`` ahead of the UAV.
         """
         s = self.settings
         if self._ref is None:
             self._ref = p.copy()
-        speed = s.approach_speed if mode in (Mode.APPROACH, Mode.SEARCH) else s.align_speed
+        fast = mode in (Mode.APPROACH, Mode.SEARCH) and not self._creep
+        speed = s.approach_speed if fast else s.align_speed
         step = goal - self._ref
         dist = float(np.linalg.norm(step))
         max_step = speed * self.control_dt

@@ -82,6 +82,31 @@ def test_recover_climbs_before_it_backs_off():
     assert goal[2] == pytest.approx(low[2] + 0.25)
 
 
+def test_approach_walks_its_last_leg_slowly_until_facing_the_flower():
+    # A vehicle at the pre-standoff point that does not yet face the flower (the FSM waits for
+    # that to start ALIGN) must not fly the last 30 cm at approach_speed: development seed 3008
+    # (camera mount error) flew in at 0.5 m/s while turning and touched the flower.
+    s = settings_for_env("SkyGrip-Approach-v0")
+    target = Target(np.array([1.0, 0.0, 1.2]), np.array([-1.0, 0.0, 0.0]))  # facing yaw 0
+    p_des = np.array([1.0 - EE[0], 0.0, 1.2 - EE[2]])
+    near = p_des + np.array([-0.2, 0.0, 0.0])  # 20 cm out in front of the standoff
+    half = (s.fsm.align_heading_tol + 0.05) / 2.0
+    for quat, speed in ((np.array([1.0, 0.0, 0.0, 0.0]), s.approach_speed),  # facing
+                        (np.array([np.cos(half), 0.0, 0.0, np.sin(half)]), s.align_speed)):  # past the gate
+        g = Guidance(s, 0.02)
+        goal, _ = g.goal(Mode.APPROACH, target, near, quat)
+        np.testing.assert_allclose(goal, p_des, atol=1e-9)  # the standoff either way
+        ref, vel = g.reference(Mode.APPROACH, near, goal)
+        assert np.linalg.norm(ref - near) == pytest.approx(speed * 0.02)
+        assert np.linalg.norm(vel) == pytest.approx(speed)
+    far = p_des + np.array([-1.0, 0.0, 0.0])  # still far out: the pre-standoff point, full speed
+    goal, _ = g.goal(Mode.APPROACH, target, far, quat)
+    np.testing.assert_allclose(goal, p_des - s.approach_offset * np.array([1.0, 0.0, 0.0]), atol=1e-9)
+    g.restart_reference()
+    ref, _ = g.reference(Mode.APPROACH, far, goal)
+    assert np.linalg.norm(ref - far) == pytest.approx(s.approach_speed * 0.02)
+
+
 def test_wind_level_rises_fast_and_decays_slowly():
     g = Guidance(ExpertSettings(), 0.02)
     for _ in range(10):
