@@ -34,7 +34,8 @@ SkyGrip-Approach-v0:
   # (skygrip_env.FineFeatures) keep the last centimetres visible after normalization.
   fine_features: true
   # clearance_reward: 2.0 (a soft barrier on the plate's clearance) was tried with PPO and
-  # made it worse: 3 seeds 40 +- 45% success, 34% contacts (without it: 81 +- 13%, 18%).
+  # made it worse: 3 seeds 40 +- 45% success, 34% contacts (without it: 81 +- 13%, 18%); on top
+  # of facing and approach below, 81 +- 16% and 18% contacts (without it: 91 +- 10%, 8%).
   # Without facing_reward, PPO held with the body and plate turned 10-75 deg from the flower
   # (the expert: within 6 deg), which brings a plate corner into it. Without approach_reward
   # (the distance term is flat beyond ~1 m) one seed in three hovered 1.4-1.9 m out for 1.5M steps.
