@@ -99,7 +99,7 @@ def test_approach_walks_its_last_leg_slowly_until_facing_the_flower():
         ref, vel = g.reference(Mode.APPROACH, near, goal)
         assert np.linalg.norm(ref - near) == pytest.approx(speed * 0.02)
         assert np.linalg.norm(vel) == pytest.approx(speed)
-    far = p_des + np.array([-1.0, 0.0, 0.0])  # still far out: the pre-standoff point, full speed
+    far = p_des + np.array([-1.0, 0.0, 0.0])  # far out, still turned: the pre-standoff point, full speed
     goal, _ = g.goal(Mode.APPROACH, target, far, quat)
     np.testing.assert_allclose(goal, p_des - s.approach_offset * np.array([1.0, 0.0, 0.0]), atol=1e-9)
     g.restart_reference()
