@@ -168,10 +168,18 @@ def aggregate(runs: list[dict]) -> dict[str, Any]:
             "success_per_seed": success.tolist(),
             "ee_error_final_median_m": float(np.median([r["ee_error_final_median_m"] for r in runs])),
             "flower_contact_rate_mean": mean_of("flower_contact_rate"),
+            "flower_contact_rate_per_seed": [r.get("flower_contact_rate") for r in runs],
             "crash_rate_mean": mean_of("crash_rate"),
             "train_wall_seconds_mean": mean_of("train_wall_seconds"),
             "env_steps_per_second_mean": mean_of("env_steps_per_second"),
             "env_steps_mean": mean_of("env_steps"), "models": sorted({r["model"] for r in runs})}
+
+
+def _per_seed(rates: list | None) -> str:
+    """`` (a / b / c%)`` for more than one seed's rates, else nothing."""
+    if not rates or len(rates) < 2 or any(x is None for x in rates):
+        return ""
+    return " (" + " / ".join(f"{100 * x:.0f}" for x in rates) + "%)"
 
 
 def format_table(rows: list[dict]) -> str:
@@ -188,7 +196,8 @@ def format_table(rows: list[dict]) -> str:
         cells = [r["env"], r["algo"], "-" if expert else len(r["seeds"]),
                  f"{100 * r['success_mean']:.1f}%" + ("" if expert else f" +- {100 * r['success_std']:.1f}%"),
                  f"{100 * r['ee_error_final_median_m']:.2f} cm",
-                 f"{100 * r['flower_contact_rate_mean']:.1f}%",
+                 f"{100 * r['flower_contact_rate_mean']:.1f}%"
+                 + _per_seed(r.get("flower_contact_rate_per_seed")),
                  "-" if expert else f"{num(r['train_wall_seconds_mean'], '.0f')} s",
                  "-" if expert else num(r["env_steps_per_second_mean"], ".0f"),
                  "-" if expert else num(r["env_steps_mean"], ".0f"), "-" if expert else "/".join(r["models"])]

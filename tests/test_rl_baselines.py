@@ -52,3 +52,17 @@ def test_find_run_takes_the_newest_matching_folder(tmp_path):
     assert rl_baselines.find_run(tmp_path, "tqc_her", env, 0) == her
     with pytest.raises(ConfigError, match=r"seed 2.*seeds found: 0, 1"):
         rl_baselines.find_run(tmp_path, "ppo", env, 2)
+
+
+def test_the_table_gives_each_seeds_contacts_beside_the_mean():
+    runs = [{"seed": k, "success_rate": sr, "ee_error_final_median_m": 0.01 * (k + 1),
+             "flower_contact_rate": c, "crash_rate": 0.0, "train_wall_seconds": 60.0,
+             "env_steps_per_second": 100.0, "env_steps": 1000, "model": "best"}
+            for k, (sr, c) in enumerate([(0.63, 0.30), (0.84, 0.15), (0.95, 0.08)])]
+    row = {"env": "SkyGrip-Approach-v0", "algo": "ppo", **rl_baselines.aggregate(runs)}
+    assert row["flower_contact_rate_per_seed"] == [0.30, 0.15, 0.08]
+    assert row["flower_contact_rate_mean"] == pytest.approx(0.53 / 3)
+    table = rl_baselines.format_table([row])
+    assert "17.7% (30 / 15 / 8%)" in table
+    one = {"env": "SkyGrip-Hover-v0", "algo": "sac", **rl_baselines.aggregate(runs[:1])}
+    assert "| 30.0% |" in rl_baselines.format_table([one])  # one seed: the rate alone
