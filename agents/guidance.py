@@ -72,6 +72,10 @@ class Standoff:
         """The point ``distance`` (m) out from the standoff along the normal."""
         return self.uav + distance * self.normal
 
+    def heading_error(self, quat: np.ndarray) -> float:
+        """How far (rad, >= 0) the heading of attitude ``quat`` (wxyz) is from facing the flower."""
+        return abs(wrap_angle(yaw_of_quat(quat) - self.yaw))
+
 
 #: N, the vehicle's weight: a push F toward the flower takes a lean atan(F / WEIGHT) away from it.
 WEIGHT = spec.TOTAL_MASS * spec.GRAVITY
@@ -160,7 +164,7 @@ class Guidance:
             body_clearance=self._clearance(p, flower_point, target.normal),
             ee_clearance=max(0.0, self._clearance(ee, flower_point, target.normal)
                              - self.lean_swing(target.normal, quat)),
-            heading_error=0.0 if quat is None else abs(wrap_angle(yaw_of_quat(quat) - standoff.yaw)),
+            heading_error=0.0 if quat is None else standoff.heading_error(quat),
         )
 
     def lean_swing(self, normal: np.ndarray, quat: np.ndarray | None) -> float:
@@ -220,7 +224,7 @@ class Guidance:
                 # The FSM starts ALIGN (and its align_speed) only facing the flower; a vehicle
                 # still turning at the pre-standoff point would otherwise fly the last 30 cm at
                 # approach_speed onto a target that a camera estimate may place 2 cm too deep.
-                self._creep = abs(wrap_angle(yaw_of_quat(quat) - standoff.yaw)) >= s.fsm.align_heading_tol
+                self._creep = standoff.heading_error(quat) >= s.fsm.align_heading_tol
         elif mode == Mode.RECOVER:
             goal = standoff.out(s.recover_backoff)
             if s.recover_climb > 0.0:
