@@ -7,6 +7,7 @@
     python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40] [--beta 0.5]
         [--fine-features] [--dataset skygrip/align/expert-v0]
     python train.py --algo student --env SkyGrip-Align-v0 [--rounds 8] [--episodes-per-round 30]
+        [--controller pretrained:dagger]
 
 ``bc`` and ``dagger`` (plain torch, state observations, :mod:`skygrip_agents.imitation`)
 and ``student`` (a CNN on the rgbd observation, DAgger with the state expert as a
@@ -68,9 +69,23 @@ def build_parser() -> cli.ArgumentParser:
                    "beta ** r (0.5)")
     p.add_argument("--fine-features", action="store_true",
                    help="bc / dagger: also feed tanh(target_rel / 0.1 m) and tanh(uav_vel / 0.2 m/s)")
+    p.add_argument("--controller", metavar="POLICY",
+                   help="student: control by this state policy (a BC / DAgger policy.pt, or "
+                        "pretrained:bc|dagger) fed perception's estimate; only perception is trained")
     p.add_argument("--episodes-per-round", type=cli.positive_int,
                    help="dagger: episodes per round (40); student: (30)")
     return p
+
+
+def _controller_path(args) -> Path | None:
+    """The student's ``--controller``: a policy.pt path, or ``pretrained:NAME`` of the env's shipped ones."""
+    if args.controller is None:
+        return None
+    if args.controller.startswith("pretrained:"):
+        from skygrip_agents.pretrained import TORCH_MODEL, policy_dir
+
+        return policy_dir(args.env, args.controller.split(":", 1)[1]) / TORCH_MODEL
+    return Path(args.controller)
 
 
 def _imitation(args) -> Path:
@@ -87,9 +102,12 @@ def _imitation(args) -> Path:
             raise ConfigError("--epochs is for bc and dagger; the student fits a fixed number of "
                               "steps per round")
         options = {k: v for k, v in (("rounds", args.rounds), ("episodes_per_round", args.episodes_per_round),
-                                     ("beta", args.beta)) if v is not None}
+                                     ("beta", args.beta), ("controller", _controller_path(args)))
+                   if v is not None}
         return train_student(args.env, seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
                              progress=not args.no_progress, **options)
+    if args.controller is not None:
+        raise ConfigError("--controller is for the student (--algo student)")
     args.epochs = 60 if args.epochs is None else args.epochs
     args.rounds = 6 if args.rounds is None else args.rounds
     args.episodes_per_round = 40 if args.episodes_per_round is None else args.episodes_per_round

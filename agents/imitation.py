@@ -134,7 +134,8 @@ def load_policy(path: Path):
             from skygrip_agents.student import CNNPolicy
 
             policy = CNNPolicy(int(settings["obs_dim"]), int(settings["act_dim"]),
-                               visibility=bool(settings.get("track", False)))
+                               visibility=bool(settings.get("track", False)),
+                               controller=settings.get("controller"))
         else:
             policy = MLPPolicy(int(settings["obs_dim"]), int(settings["act_dim"]), tuple(settings["hidden"]))
         policy.load_state_dict(blob["state_dict"])

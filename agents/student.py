@@ -31,6 +31,12 @@ the student keeps a world-frame track of the target (:class:`StudentAgent`), so 
 without the flower hold the last estimate. Without it the student is stateless (one
 frame, plus the previous action that the state carries); older runs load as that.
 
+With ``controller`` (``train.py --controller pretrained:dagger``), control is a state
+policy trained on the privileged state (BC or DAgger, :mod:`skygrip_agents.imitation`),
+fed perception's estimate in the target's place, and only perception is trained: the
+student's own control MLP, fitted on the aggregate, held the flower looser than the state
+policies do (Align development seeds: 24/30 from the privileged target, median 2.37 cm).
+
 Runs: ``train.py --algo student --env SkyGrip-Align-v0`` writes
 ``runs/student/<env>_<n>/policy.pt`` (``evaluate.py --agent torch:PATH``,
 ``--agent pretrained:student``).
@@ -47,7 +53,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_agents.imitation import _torch, _write_run, load_policy
+from skygrip_agents.imitation import MLPPolicy, _torch, _write_run, load_policy
 from skygrip_agents.perception.localization import project
 from skygrip_env import (
     FINE_FEATURES,
@@ -106,8 +112,19 @@ def _aux_target(privileged: np.ndarray) -> np.ndarray:
     return to_heading_frame(privileged, "state")[_AUX]
 
 
+def _check_controller(controller: dict) -> None:
+    """A state policy the student can use as its control: heading frame, state observations."""
+    if controller.get("policy") == "cnn" or controller.get("obs_mode", "state") != "state":
+        raise ConfigError("the student's controller must be a state policy (train.py --algo bc or dagger), "
+                          f"got one of obs_mode={controller.get('obs_mode')!r}, "
+                          f"policy={controller.get('policy')!r}")
+    if controller.get("obs_frame") != "heading":
+        raise ConfigError(f"the student's controller must read the heading frame (obs_frame='heading'), got "
+                          f"obs_frame={controller.get('obs_frame')!r}")
+
+
 def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, channels: int = 32,  # noqa: N802
-              hidden=(256, 256), visibility: bool = False):
+              hidden=(256, 256), visibility: bool = False, controller: dict | None = None):
     """The student network (module docstring): ``forward(rgb, depth, state) -> (action, target)``.
 
     ``perceive(rgb, depth, state)`` is the CNN's estimate of the target (target - EE and the
@@ -116,9 +133,16 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
     with a little noise); running, the student feeds it its own estimate. With
     ``visibility``, perception also says whether the flower is in view:
     ``perceive_seen(rgb, depth, state) -> (target, logit)``.
+
+    ``controller`` (the settings of a heading-frame BC or DAgger policy,
+    :func:`~skygrip_agents.imitation.MLPPolicy`): control is that state policy, reading the
+    state with the estimate in the target's place, instead of an MLP of the student's own
+    (``state_controller``; its weights are loaded into it, and training leaves them as they are).
     """
     torch = _torch()
     nn = torch.nn
+    full = state_layout("state")
+    fine_fields = [(getattr(full, name), scale) for name, scale in FINE_FEATURES]
 
     def mlp(width, out):
         layers = []
@@ -138,7 +162,15 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
             self.softmax_temperature = nn.Parameter(torch.ones(1))
             self.visibility = bool(visibility)
             self.perception = mlp(4 * c + state_dim, aux_dim + int(self.visibility))
-            self.controller = mlp(state_dim + aux_dim + 6, act_dim)
+            if controller is None:
+                self.controller, self.state_controller = mlp(state_dim + aux_dim + 6, act_dim), None
+            else:
+                _check_controller(controller)
+                self.controller = None
+                self.state_controller = MLPPolicy(int(controller["obs_dim"]), act_dim,
+                                                  tuple(controller["hidden"]))
+                self.state_controller.requires_grad_(False)
+                self.controller_fine = bool(controller.get("fine_features", False))
             self.register_buffer("state_mean", torch.zeros(state_dim))
             self.register_buffer("state_std", torch.ones(state_dim))
             self.register_buffer("aux_mean", torch.zeros(aux_dim))
@@ -174,6 +206,11 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
             return self.perceive_seen(rgb, depth, state)[0]
 
         def control(self, state, target):
+            if self.state_controller is not None:  # the state policy, the estimate as its target
+                x = torch.cat([state, target], dim=-1)  # the heading-frame state layout
+                if self.controller_fine:
+                    x = torch.cat([x] + [torch.tanh(x[:, f] / scale) for f, scale in fine_fields], dim=-1)
+                return self.state_controller(x)
             # The last centimetres and cm/s stay visible next to the metre-scale normalization
             # (as skygrip_env.FINE_FEATURES does for the state policies).
             fine = torch.cat([torch.tanh(target[:, 0:3] / _FINE["target_rel"]),
@@ -305,10 +342,12 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
     torch.manual_seed(seed)
     rgb, depth, state, label, aux, seen = (torch.as_tensor(a) for a in data.arrays())
     if optimizers is None:
-        perception = [p for n, p in policy.named_parameters() if not n.startswith("controller.")]
+        perception = [p for n, p in policy.named_parameters()
+                      if not n.startswith(("controller.", "state_controller."))]
         adam = dict(lr=learning_rate, weight_decay=weight_decay)
+        own = policy.controller  # None when a fixed state controller steers
         optimizers = (torch.optim.Adam(perception, **adam),
-                      torch.optim.Adam(policy.controller.parameters(), **adam))
+                      None if own is None else torch.optim.Adam(own.parameters(), **adam))
     seeing, steering = optimizers
     generator = torch.Generator().manual_seed(seed)
     policy.train()
@@ -333,6 +372,11 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
             aux_losses.append(float(target_loss.detach()))
             seen_losses.append(float(seen_loss.detach()))
     noise = torch.tensor([target_noise[0]] * 3 + [target_noise[1]] * 3, dtype=torch.float32)
+    if steering is None:  # a fixed state controller: its loss on the aggregate, privileged target
+        with torch.no_grad():
+            idx = torch.randint(n, (min(4 * control_batch_size, n),), generator=generator)
+            action_losses.append(float(torch.mean((policy.control(state[idx], aux[idx]) - label[idx]) ** 2)))
+        control_steps_per_round = 0
     for step in range(control_steps_per_round):
         idx = torch.randint(n, (min(control_batch_size, n),), generator=generator)
         target = aux[idx] + noise * torch.randn(len(idx), 6, generator=generator)
@@ -377,14 +421,19 @@ def _rollouts(env: gym.Env, teacher, student: StudentAgent | None, beta: float, 
 def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30, beta: float = 0.5,
                   seed: int = 0, env_kwargs: dict | None = None, out: Path = Path("runs"),
                   record: dict | None = None, progress: bool = False, track: bool = True,
-                  **fit_kwargs) -> Path:
+                  controller: Path | str | None = None, **fit_kwargs) -> Path:
     """DAgger of the camera-only student with the state expert as the privileged teacher; returns the
     run folder ``<out>/student/<env>_<n>/``. Round ``r`` uses seeds ``seed + 1000 r + i``.
 
     ``track``: perception also learns whether the flower is in view (labelled by projecting
     the privileged target into the image, :func:`in_view`), its target only where it is, and
     the student keeps a world-frame track of it (:class:`StudentAgent`); ``False`` is the
-    first, stateless design."""
+    first, stateless design.
+
+    ``controller``: the ``policy.pt`` of a BC or DAgger policy of ``env_id`` (heading frame)
+    that becomes the student's control, fed the state and perception's estimate; only
+    perception is trained then (on the frames of the student's own flights with that
+    control), and the run's ``policy.pt`` carries the controller's weights."""
     from skygrip_agents import ExpertAgent
     from skygrip_agents.settings import settings_for_env
     from skygrip_agents.training import REPORT_SEEDS, next_run_dir
@@ -415,7 +464,18 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
     teacher = ExpertAgent(settings_for_env(env_id, standoff=u.standoff), "state", "rates", u.control_dt)
     rng = np.random.default_rng(seed)
     torch.manual_seed(seed)
-    policy = CNNPolicy(visibility=track)
+    control_settings = None
+    if controller is not None:
+        state_policy, control_settings = load_policy(Path(controller))
+        _check_controller(control_settings)
+        if control_settings.get("env") != env_id:
+            raise ConfigError(f"controller {controller} was trained on {control_settings.get('env')}, "
+                              f"not {env_id}")
+        control_settings = {k: v for k, v in control_settings.items() if k != "round_log"}
+        control_settings["source"] = str(controller)
+    policy = CNNPolicy(visibility=track, controller=control_settings)
+    if controller is not None:
+        policy.state_controller.load_state_dict(state_policy.state_dict())
     data, log, optimizers, student = _Buffer(), [], None, None
     start = time.perf_counter()
     for r in range(rounds):
@@ -453,6 +513,8 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
         "image_size": list(IMAGE_SIZE), "obs_dim": _STATE.size, "act_dim": 6, "rounds": rounds,
         "episodes_per_round": episodes_per_round, "beta": beta, "seed": seed, "env_kwargs": env_kwargs,
         "track": bool(track), "track_gain": TRACK_GAIN, "round_log": log, **options}
+    if control_settings is not None:
+        settings["controller"] = control_settings
     record = record or dict(algo="student", env=env_id, seed=seed, rounds=rounds,
                             episodes_per_round=episodes_per_round, beta=beta)
     return _write_run(next_run_dir(Path(out), "student", env_id), policy, settings, record, wall, len(data))

@@ -21,6 +21,7 @@ from skygrip_agents.student import (  # noqa: E402
     IMAGE_SIZE,
     CNNPolicy,
     StudentAgent,
+    _aux_target,
     _Buffer,
     _fit,
     in_view,
@@ -187,3 +188,68 @@ def test_student_arguments_are_checked(tmp_path):
                            "SkyGrip-Align-v0", "--epochs", "3", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0 and "--epochs is for bc and dagger" in proc.stderr, proc.stderr
+
+
+POLICIES = ROOT / "agents" / "policies"
+
+
+@pytest.mark.parametrize("env_id, name", [("SkyGrip-Align-v0", "dagger"), ("SkyGrip-Approach-v0", "bc")])
+def test_a_state_controller_acts_as_its_policy_on_the_same_target(env_id, name):
+    """control(state, target) with a state controller is the state policy's action on the state vector
+    with that target (world frame in, heading frame inside; the Approach BC has the fine features)."""
+    from skygrip_agents.imitation import TorchPolicyAgent, load_policy
+
+    path = POLICIES / env_id / name / "policy.pt"
+    state_policy, settings = load_policy(path)
+    student = CNNPolicy(visibility=True, controller=settings)
+    student.state_controller.load_state_dict(state_policy.state_dict())
+    reference = TorchPolicyAgent(path)
+    env = gym.make(env_id, obs_mode="rgbd")
+    obs, info = env.reset(seed=3)
+    for _ in range(5):
+        privileged = privileged_state(obs, info)
+        _, _, state = preprocess(obs)
+        target = torch.as_tensor(_aux_target(privileged))[None]
+        with torch.no_grad():
+            action = student.control(torch.as_tensor(state)[None], target)[0].numpy()
+        np.testing.assert_allclose(action, reference.act(privileged), atol=1e-5)
+        obs, _, _, _, info = env.step(env.action_space.sample())
+
+
+def test_student_with_a_controller_trains_only_perception_and_ships_the_controller(tmp_path):
+    from skygrip_agents.imitation import load_policy
+
+    path = POLICIES / "SkyGrip-Align-v0" / "dagger" / "policy.pt"
+    run = train_student("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, steps_per_round=3,
+                        controller=path, out=tmp_path)
+    source, _ = load_policy(path)
+    student, settings = load_policy(run / "policy.pt")
+    assert settings["controller"]["algo"] == "dagger" and settings["controller"]["source"] == str(path)
+    assert student.controller is None
+    for key, value in source.state_dict().items():
+        assert torch.equal(student.state_controller.state_dict()[key], value), key
+    log = settings["round_log"]
+    assert all(np.isfinite(r["action_loss"]) for r in log)  # the controller's loss on the teacher's labels
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=1)
+    action = StudentAgent(run / "policy.pt").act(obs)
+    assert action.shape == (6,) and np.all(np.abs(action) <= 1.0)
+
+
+def test_student_controller_is_checked(tmp_path):
+    hover = POLICIES / "SkyGrip-Hover-v0" / "dagger" / "policy.pt"
+    with pytest.raises(ConfigError, match="trained on SkyGrip-Hover-v0"):
+        train_student("SkyGrip-Align-v0", controller=hover, out=tmp_path)
+    with pytest.raises(ConfigError, match="must be a state policy"):
+        train_student("SkyGrip-Align-v0", controller=POLICIES / "SkyGrip-Align-v0" / "student" / "policy.pt",
+                      out=tmp_path)
+    with pytest.raises(ConfigError, match="no policy file"):
+        train_student("SkyGrip-Align-v0", controller=tmp_path / "missing.pt", out=tmp_path)
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "dagger", "--env",
+                           "SkyGrip-Align-v0", "--controller", "pretrained:dagger", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "--controller is for the student" in proc.stderr, proc.stderr
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "student", "--env",
+                           "SkyGrip-Align-v0", "--controller", "pretrained:nonesuch", "--out", str(tmp_path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "nonesuch" in proc.stderr, proc.stderr
+    assert not list(tmp_path.glob("student/*"))  # nothing half-written
