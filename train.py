@@ -72,6 +72,9 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--controller", metavar="POLICY",
                    help="student: control by this state policy (a BC / DAgger policy.pt, or "
                         "pretrained:bc|dagger) fed perception's estimate; only perception is trained")
+    p.add_argument("--near-weight", type=float,
+                   help="student: weight of perception's loss on tanh(target_rel / 0.1 m), the last "
+                        "centimetres (0)")
     p.add_argument("--episodes-per-round", type=cli.positive_int,
                    help="dagger: episodes per round (40); student: (30)")
     return p
@@ -102,12 +105,14 @@ def _imitation(args) -> Path:
             raise ConfigError("--epochs is for bc and dagger; the student fits a fixed number of "
                               "steps per round")
         options = {k: v for k, v in (("rounds", args.rounds), ("episodes_per_round", args.episodes_per_round),
-                                     ("beta", args.beta), ("controller", _controller_path(args)))
+                                     ("beta", args.beta), ("controller", _controller_path(args)),
+                                     ("near_weight", args.near_weight))
                    if v is not None}
         return train_student(args.env, seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
                              progress=not args.no_progress, **options)
-    if args.controller is not None:
-        raise ConfigError("--controller is for the student (--algo student)")
+    for flag, value in (("--controller", args.controller), ("--near-weight", args.near_weight)):
+        if value is not None:
+            raise ConfigError(f"{flag} is for the student (--algo student)")
     args.epochs = 60 if args.epochs is None else args.epochs
     args.rounds = 6 if args.rounds is None else args.rounds
     args.episodes_per_round = 40 if args.episodes_per_round is None else args.episodes_per_round

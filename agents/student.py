@@ -80,7 +80,7 @@ TRACK_GAIN = 0.2
 #: px, how far inside the image the pollination point must be to count as in view (training labels).
 VIEW_MARGIN = 4
 _DEFAULTS = dict(steps_per_round=600, batch_size=128, control_steps_per_round=3000, control_batch_size=512,
-                 learning_rate=1e-3, weight_decay=1e-5, target_noise=[0.005, 0.02])
+                 learning_rate=1e-3, weight_decay=1e-5, target_noise=[0.005, 0.02], near_weight=0.0)
 
 
 def preprocess(obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -331,13 +331,17 @@ class _Buffer:
 
 def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: int,
          control_steps_per_round: int, control_batch_size: int, learning_rate: float, weight_decay: float,
-         target_noise=(0.005, 0.02), optimizers=None):
+         target_noise=(0.005, 0.02), near_weight=0.0, optimizers=None):
     """One round's fitting on the aggregate: ``steps_per_round`` Adam steps of the perception (CNN ->
     target, on minibatches of frames) and ``control_steps_per_round`` of the controller (state +
     privileged target with N(0, target_noise) noise (m on target - EE, unit on the normal) ->
-    the teacher's action). Returns (optimizers, action loss, target loss, in-view loss), the
+    the teacher's action). ``near_weight`` adds that weight times the squared error of
+    ``tanh(target_rel / 0.1 m)`` (the fine feature control reads) to perception's loss, which
+    keeps the last centimetres large where the target's spread is metres (Approach). Returns
+    (optimizers, action loss, target loss, in-view loss), the
     losses the means of the last tenth of each, the target loss in units of the target's spread
-    (on the in-view frames when the policy has the in-view output; its loss 0 when it has not)."""
+    (with the near term when ``near_weight``; on the in-view frames when the policy has the
+    in-view output; its loss 0 when it has not)."""
     torch = _torch()
     torch.manual_seed(seed)
     rgb, depth, state, label, aux, seen = (torch.as_tensor(a) for a in data.arrays())
@@ -357,6 +361,10 @@ def _fit(policy, data: _Buffer, *, seed: int, steps_per_round: int, batch_size: 
         idx = torch.randint(n, (min(batch_size, n),), generator=generator)
         predicted, logit = policy.perceive_seen(rgb[idx], depth[idx], state[idx])
         error = torch.mean(((predicted - aux[idx]) / policy.aux_std) ** 2, dim=-1)
+        if near_weight:
+            scale = _FINE["target_rel"]
+            near = torch.tanh(predicted[:, :3] / scale) - torch.tanh(aux[idx][:, :3] / scale)
+            error = error + near_weight * torch.mean(near ** 2, dim=-1)
         if logit is None:
             target_loss = torch.mean(error)
             seen_loss = torch.zeros(())
@@ -448,6 +456,8 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
                           f"({REPORT_SEEDS} up)")
     if not 0.0 <= beta <= 1.0:
         raise ConfigError(f"beta={beta} must be in [0, 1]")
+    if not 0.0 <= float(fit_kwargs.get("near_weight", 0.0)) <= 1e3:
+        raise ConfigError(f"near_weight={fit_kwargs['near_weight']} must be in [0, 1000]")
     unknown = set(fit_kwargs) - set(_DEFAULTS)
     if unknown:
         raise ConfigError(f"train_student: unknown option(s) {sorted(unknown)}; allowed: {sorted(_DEFAULTS)}")

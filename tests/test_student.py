@@ -84,8 +84,8 @@ def test_preprocess_averages_blocks_and_ignores_missing_depth():
         preprocess(state)
 
 
-@pytest.mark.parametrize("visibility", [False, True])
-def test_fitting_lowers_the_loss_on_the_teachers_steps(visibility):
+@pytest.mark.parametrize("visibility, near_weight", [(False, 0.0), (True, 0.0), (True, 5.0)])
+def test_fitting_lowers_the_loss_on_the_teachers_steps(visibility, near_weight):
     from skygrip_agents import ExpertAgent
 
     env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
@@ -101,7 +101,8 @@ def test_fitting_lowers_the_loss_on_the_teachers_steps(visibility):
             break
     torch.manual_seed(0)
     policy = CNNPolicy(visibility=visibility)
-    options = dict(batch_size=32, control_batch_size=64, learning_rate=1e-3, weight_decay=0.0)
+    options = dict(batch_size=32, control_batch_size=64, learning_rate=1e-3, weight_decay=0.0,
+                   near_weight=near_weight)
     _, first, first_aux, first_seen = _fit(policy, data, seed=0, steps_per_round=1, control_steps_per_round=1,
                                            **options)
     _, last, last_aux, last_seen = _fit(policy, data, seed=0, steps_per_round=150,
@@ -184,6 +185,8 @@ def test_student_arguments_are_checked(tmp_path):
         train_student("SkyGrip-Align-v0", seed=99_000, out=tmp_path)
     with pytest.raises(ConfigError, match="unknown option"):
         train_student("SkyGrip-Align-v0", epochs=3, out=tmp_path)
+    with pytest.raises(ConfigError, match="near_weight=-1"):
+        train_student("SkyGrip-Align-v0", near_weight=-1, out=tmp_path)
     proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "student", "--env",
                            "SkyGrip-Align-v0", "--epochs", "3", "--out", str(tmp_path)],
                           capture_output=True, text=True, timeout=120)
