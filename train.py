@@ -7,7 +7,7 @@
     python train.py --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40] [--beta 0.5]
         [--fine-features] [--dataset skygrip/align/expert-v0]
     python train.py --algo student --env SkyGrip-Align-v0 [--rounds 8] [--episodes-per-round 30]
-        [--controller pretrained:dagger]
+        [--controller pretrained:dagger] [--near-weight 1] [--scan]
 
 ``bc`` and ``dagger`` (plain torch, state observations, :mod:`skygrip_agents.imitation`)
 and ``student`` (a CNN on the rgbd observation, DAgger with the state expert as a
@@ -75,6 +75,10 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--near-weight", type=float,
                    help="student: weight of perception's loss on tanh(target_rel / 0.1 m), the last "
                         "centimetres (0)")
+    p.add_argument("--perception-steps", type=cli.positive_int,
+                   help="student: perception's Adam steps per round (600)")
+    p.add_argument("--scan", action="store_true",
+                   help="student: look around (hover and turn) until the flower is first seen")
     p.add_argument("--episodes-per-round", type=cli.positive_int,
                    help="dagger: episodes per round (40); student: (30)")
     return p
@@ -106,11 +110,13 @@ def _imitation(args) -> Path:
                               "steps per round")
         options = {k: v for k, v in (("rounds", args.rounds), ("episodes_per_round", args.episodes_per_round),
                                      ("beta", args.beta), ("controller", _controller_path(args)),
-                                     ("near_weight", args.near_weight))
+                                     ("near_weight", args.near_weight), ("scan", args.scan or None),
+                                     ("steps_per_round", args.perception_steps))
                    if v is not None}
         return train_student(args.env, seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
                              progress=not args.no_progress, **options)
-    for flag, value in (("--controller", args.controller), ("--near-weight", args.near_weight)):
+    for flag, value in (("--controller", args.controller), ("--near-weight", args.near_weight),
+                        ("--scan", args.scan or None), ("--perception-steps", args.perception_steps)):
         if value is not None:
             raise ConfigError(f"{flag} is for the student (--algo student)")
     args.epochs = 60 if args.epochs is None else args.epochs

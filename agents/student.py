@@ -59,6 +59,7 @@ from skygrip_env import (
     FINE_FEATURES,
     ConfigError,
     privileged_state,
+    quat_to_mat,
     state_layout,
     to_heading_frame,
     yaw_of_quat,
@@ -79,6 +80,11 @@ _FINE = dict(FINE_FEATURES)  # field -> scale of the squashed copies (m, m/s)
 TRACK_GAIN = 0.2
 #: px, how far inside the image the pollination point must be to count as in view (training labels).
 VIEW_MARGIN = 4
+#: rad/s, the yaw rate of the look-around before the first sighting (StudentAgent with ``scan``).
+SCAN_YAW_RATE = 0.8
+_SCAN_LEVEL_GAIN = 8.0  # 1/s, body rate per radian between body z and the wanted thrust axis
+_SCAN_DRIFT_GAIN = 1.5  # 1/s, horizontal acceleration per m/s of drift
+_SCAN_CLIMB_GAIN = 2.0  # 1/s, vertical acceleration per m/s of climb or sink
 _DEFAULTS = dict(steps_per_round=600, batch_size=128, control_steps_per_round=3000, control_batch_size=512,
                  learning_rate=1e-3, weight_decay=1e-5, target_noise=[0.005, 0.02], near_weight=0.0)
 
@@ -248,6 +254,7 @@ class StudentAgent:
         self.policy, self.settings = policy.eval(), dict(settings or {})
         self.track = bool(getattr(self.policy, "visibility", False))
         self.track_gain = float(self.settings.get("track_gain", TRACK_GAIN))
+        self.scan = self.track and bool(self.settings.get("scan", False))
         self._torch = torch
         self.reset()
 
@@ -263,6 +270,8 @@ class StudentAgent:
             target, logit = self.policy.perceive_seen(*batch)
             if self.track:
                 tracked = self._follow(target[0].numpy(), float(logit[0]), np.asarray(obs["state"], float))
+                if self.scan and self._position is None:  # not seen yet: look around
+                    return scan_action(obs["state"])
                 target = t.as_tensor(tracked)[None]
             action = self.policy.control(batch[2], target)
         return action[0].numpy()
@@ -290,6 +299,25 @@ class StudentAgent:
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         """stable-baselines3-compatible: (action, state)."""
         return self.act(observation), state
+
+
+def scan_action(state: np.ndarray) -> np.ndarray:
+    """The rates action of the look-around (hand-written, not learned): hover level, lean
+    against horizontal drift, hold the height, turn at :data:`SCAN_YAW_RATE`, and keep the arm
+    where the last action put it. ``state``: the rgbd observation's state (world frame)."""
+    state = np.asarray(state, dtype=float)
+    rot = quat_to_mat(state[_STATE.uav_quat])
+    v = state[_STATE.uav_vel]
+    accel = np.array([-_SCAN_DRIFT_GAIN * v[0], -_SCAN_DRIFT_GAIN * v[1], -_SCAN_CLIMB_GAIN * v[2]])
+    wanted = accel + np.array([0.0, 0.0, spec.GRAVITY])  # the thrust direction that gives it
+    rates = rot.T @ (_SCAN_LEVEL_GAIN * np.cross(rot[:, 2], wanted / np.linalg.norm(wanted)))
+    thrust = spec.TOTAL_MASS * float(np.linalg.norm(wanted)) / max(float(rot[2, 2]), 0.5)
+    action = np.empty(6)
+    action[0] = spec.thrust_to_action(min(thrust, spec.MAX_COLLECTIVE_THRUST))
+    action[1:3] = rates[0:2] / spec.MAX_BODY_RATES[0:2]
+    action[3] = SCAN_YAW_RATE / spec.MAX_BODY_RATES[2]
+    action[4:6] = state[_STATE.prev_action][4:6]
+    return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 
 def in_view(obs, privileged: np.ndarray, standoff: float, margin: float = VIEW_MARGIN) -> bool:
@@ -429,7 +457,7 @@ def _rollouts(env: gym.Env, teacher, student: StudentAgent | None, beta: float, 
 def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30, beta: float = 0.5,
                   seed: int = 0, env_kwargs: dict | None = None, out: Path = Path("runs"),
                   record: dict | None = None, progress: bool = False, track: bool = True,
-                  controller: Path | str | None = None, **fit_kwargs) -> Path:
+                  controller: Path | str | None = None, scan: bool = False, **fit_kwargs) -> Path:
     """DAgger of the camera-only student with the state expert as the privileged teacher; returns the
     run folder ``<out>/student/<env>_<n>/``. Round ``r`` uses seeds ``seed + 1000 r + i``.
 
@@ -441,7 +469,11 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
     ``controller``: the ``policy.pt`` of a BC or DAgger policy of ``env_id`` (heading frame)
     that becomes the student's control, fed the state and perception's estimate; only
     perception is trained then (on the frames of the student's own flights with that
-    control), and the run's ``policy.pt`` carries the controller's weights."""
+    control), and the run's ``policy.pt`` carries the controller's weights.
+
+    ``scan`` (with ``track``): until it first sees the flower the student looks around
+    (:func:`scan_action`, hand-written) instead of flying on the estimate of a frame without it;
+    its own flights in training do the same."""
     from skygrip_agents import ExpertAgent
     from skygrip_agents.settings import settings_for_env
     from skygrip_agents.training import REPORT_SEEDS, next_run_dir
@@ -456,6 +488,8 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
                           f"({REPORT_SEEDS} up)")
     if not 0.0 <= beta <= 1.0:
         raise ConfigError(f"beta={beta} must be in [0, 1]")
+    if scan and not track:
+        raise ConfigError("scan=True needs track=True (the look-around ends at the track's first sighting)")
     if not 0.0 <= float(fit_kwargs.get("near_weight", 0.0)) <= 1e3:
         raise ConfigError(f"near_weight={fit_kwargs['near_weight']} must be in [0, 1000]")
     unknown = set(fit_kwargs) - set(_DEFAULTS)
@@ -504,7 +538,7 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
         optimizers, action_loss, aux_loss, seen_loss = _fit(policy, data, seed=seed + r,
                                                             optimizers=optimizers, **options)
         fitted = time.perf_counter() - fitted
-        student = StudentAgent(policy=policy, settings={"track_gain": TRACK_GAIN})
+        student = StudentAgent(policy=policy, settings={"track_gain": TRACK_GAIN, "scan": bool(scan)})
         log.append({"round": r, "samples": len(data), "episodes": episodes_per_round, "expert_share": share,
                     "success_flown": successes / episodes_per_round,
                     "contacts_flown": contacts / episodes_per_round, "action_loss": action_loss,
@@ -522,7 +556,8 @@ def train_student(env_id: str, *, rounds: int = 8, episodes_per_round: int = 30,
         "algo": "student", "policy": "cnn", "env": env_id, "obs_mode": "rgbd", "obs_frame": "heading",
         "image_size": list(IMAGE_SIZE), "obs_dim": _STATE.size, "act_dim": 6, "rounds": rounds,
         "episodes_per_round": episodes_per_round, "beta": beta, "seed": seed, "env_kwargs": env_kwargs,
-        "track": bool(track), "track_gain": TRACK_GAIN, "round_log": log, **options}
+        "track": bool(track), "track_gain": TRACK_GAIN, "scan": bool(scan) and bool(track), "round_log": log,
+        **options}
     if control_settings is not None:
         settings["controller"] = control_settings
     record = record or dict(algo="student", env=env_id, seed=seed, rounds=rounds,

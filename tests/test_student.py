@@ -256,3 +256,41 @@ def test_student_controller_is_checked(tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode != 0 and "nonesuch" in proc.stderr, proc.stderr
     assert not list(tmp_path.glob("student/*"))  # nothing half-written
+
+
+def test_scan_action_hovers_level_and_turns():
+    from skygrip_agents.student import SCAN_YAW_RATE, scan_action
+    from skygrip_env import yaw_of_quat
+
+    layout = state_layout("rgbd")
+    env = gym.make("SkyGrip-Hover-v0", **QUIET)
+    obs, _ = env.reset(seed=4)
+    start, yaws = obs[layout.uav_pos].copy(), [yaw_of_quat(obs[layout.uav_quat])]
+    for _ in range(100):  # 2 s
+        obs, _, terminated, truncated, info = env.step(scan_action(obs[:layout.size]))
+        assert not (terminated or truncated), info.get("termination_reason")
+        yaws.append(yaw_of_quat(obs[layout.uav_quat]))
+    turned = float(np.sum(np.angle(np.exp(1j * np.diff(yaws)))))
+    assert 0.6 * SCAN_YAW_RATE * 2.0 < turned < 1.2 * SCAN_YAW_RATE * 2.0
+    assert np.linalg.norm(obs[layout.uav_pos] - start) < 0.15  # it stays where it was
+    w, x, y, z = obs[layout.uav_quat]
+    assert 1 - 2 * (x * x + y * y) > np.cos(np.radians(5))  # level
+
+
+def test_student_with_scan_looks_around_until_the_first_sighting():
+    from skygrip_agents.student import scan_action
+
+    policy = CNNPolicy(visibility=True)
+    agent = StudentAgent(policy=policy, settings={"scan": True})
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=2)
+    seen = torch.tensor([5.0])
+    real = policy.perceive_seen
+    policy.perceive_seen = lambda *batch: (real(*batch)[0], -seen)  # not in view
+    np.testing.assert_array_equal(agent.act(obs), scan_action(obs["state"]))
+    policy.perceive_seen = lambda *batch: (real(*batch)[0], seen)  # in view: control from now on
+    first = agent.act(obs)
+    policy.perceive_seen = lambda *batch: (real(*batch)[0], -seen)
+    assert not np.array_equal(first, scan_action(obs["state"]))
+    assert not np.array_equal(agent.act(obs), scan_action(obs["state"]))  # the track holds it
+    with pytest.raises(ConfigError, match="scan=True needs track=True"):
+        train_student("SkyGrip-Align-v0", scan=True, track=False)
