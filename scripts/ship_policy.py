@@ -25,7 +25,8 @@ from skygrip_agents.training import algo_class
 from skygrip_env import ConfigError
 
 _FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "eval_freq", "eval_episodes", "her",
-          "dataset", "rounds", "episodes_per_round", "epochs", "fine_features", "beta")
+          "dataset", "rounds", "episodes_per_round", "epochs", "fine_features", "beta", "controller",
+          "near_weight", "scan", "perception_steps")
 _IMITATION_DEFAULTS = {"epochs": 60, "rounds": 6, "episodes_per_round": 40}
 
 
@@ -36,7 +37,7 @@ def train_command(args: dict) -> str:
         value = args.get(key)
         if value in (None, False, [], {}) or (key == "eval_freq" and value == 20000) \
                 or (key == "eval_episodes" and value == 10) or _IMITATION_DEFAULTS.get(key) == value \
-                or (args["algo"] in ("bc", "dagger") and key in ("eval_freq", "eval_episodes")):
+                or (args["algo"] in ("bc", "dagger", "student") and key in ("eval_freq", "eval_episodes")):
             continue
         flag = "--" + key.replace("_", "-")
         if key == "env_kwargs":
