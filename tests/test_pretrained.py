@@ -192,12 +192,14 @@ def test_shipped_imitation_policy_succeeds(env_id, name):
 
 @pytest.mark.slow
 def test_shipped_student_flies_from_the_camera():
-    """Shipped ``pretrained:student`` (Align, rgbd only): >= 7 of 10 seeds (2000..2009) succeed (86% on
-    the report seeds, 8 of these 10 when shipped); it refuses state observations."""
+    """Shipped ``pretrained:student`` (Align, rgbd only; perception trained with the shipped DAgger
+    policy as its control): >= 9 of 10 seeds (2000..2009) succeed, no contact (95% and no contact on
+    the report seeds, 10 of these 10 when shipped); it refuses state observations."""
     assert "student" in pretrained.available()["SkyGrip-Align-v0"]
     run = evaluate("SkyGrip-Align-v0", "pretrained:student", episodes=len(HOVER_SEEDS), seed=HOVER_SEEDS[0],
                    env_kwargs={"obs_mode": "rgbd"}, workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
-    assert len(HOVER_SEEDS) - len(failed) >= 7, f"pretrained:student failed on seeds {failed}"
+    assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:student failed on seeds {failed}"
+    assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
     with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
         evaluate("SkyGrip-Align-v0", "pretrained:student", episodes=1, seed=0, workers=1)

@@ -1,6 +1,7 @@
 algo: student
 beta: null
 checkpoint_freq: null
+controller: pretrained:dagger
 dataset: null
 env: SkyGrip-Align-v0
 env_kwargs: []
