@@ -6,7 +6,8 @@ with the model), ``config.yml`` (its hyperparameters), ``args.yml`` (the trainin
 arguments, ``algo`` among them), ``command.txt`` (the command that trained it) and
 ``result.json`` (its evaluate.py summary on the report seeds, 100000 up). A folder
 counts as shipped when it has ``model.zip`` (stable-baselines3) or ``policy.pt`` (a BC or
-DAgger policy of :mod:`skygrip_agents.imitation`, folders ``bc`` and ``dagger``).
+DAgger policy of :mod:`skygrip_agents.imitation`, folders ``bc`` and ``dagger``, or the
+camera-only student of :mod:`skygrip_agents.student`, folder ``student``).
 ``policies/index.yml`` maps each env id to its best from-scratch RL policy::
 
     SkyGrip-Hover-v0:
@@ -28,7 +29,7 @@ __all__ = ["POLICIES", "ALIASES", "available", "policy_dir", "read_index", "poli
 POLICIES = Path(__file__).resolve().parent / "policies"  # the package's policies folder
 ALIASES = ("rl",)  # names resolved through index.yml
 MODEL = "model.zip"
-TORCH_MODEL = "policy.pt"  # BC / DAgger policies (skygrip_agents.imitation)
+TORCH_MODEL = "policy.pt"  # BC / DAgger policies (skygrip_agents.imitation) and the student
 
 
 def read_index(root: Path | None = None) -> dict[str, dict[str, str]]:
