@@ -74,7 +74,6 @@ IMAGE_SIZE = (60, 80)
 DEPTH_SCALE = 2.0
 _STATE = state_layout("rgbd")
 _AUX = slice(state_layout("state").target_rel.start, state_layout("state").target_normal.stop)
-_VEL = _STATE.uav_vel
 _FINE = dict(FINE_FEATURES)  # field -> scale of the squashed copies (m, m/s)
 #: the steady gain of the student's world-frame track (StudentAgent).
 TRACK_GAIN = 0.2
@@ -212,15 +211,12 @@ def CNNPolicy(state_dim: int = _STATE.size, act_dim: int = 6, aux_dim: int = 6, 
             return self.perceive_seen(rgb, depth, state)[0]
 
         def control(self, state, target):
-            if self.state_controller is not None:  # the state policy, the estimate as its target
-                x = torch.cat([state, target], dim=-1)  # the heading-frame state layout
-                if self.controller_fine:
-                    x = torch.cat([x] + [torch.tanh(x[:, f] / scale) for f, scale in fine_fields], dim=-1)
-                return self.state_controller(x)
+            x = torch.cat([state, target], dim=-1)  # the heading-frame state layout
             # The last centimetres and cm/s stay visible next to the metre-scale normalization
-            # (as skygrip_env.FINE_FEATURES does for the state policies).
-            fine = torch.cat([torch.tanh(target[:, 0:3] / _FINE["target_rel"]),
-                              torch.tanh(state[:, _VEL] / _FINE["uav_vel"])], dim=-1)
+            # (skygrip_env.fine_features, in torch).
+            fine = torch.cat([torch.tanh(x[:, f] / scale) for f, scale in fine_fields], dim=-1)
+            if self.state_controller is not None:  # the state policy, the estimate as its target
+                return self.state_controller(torch.cat([x, fine], dim=-1) if self.controller_fine else x)
             z = torch.cat([self._state(state), (target - self.aux_mean) / self.aux_std, fine], dim=-1)
             return torch.tanh(self.controller(z))
 
