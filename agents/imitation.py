@@ -158,6 +158,41 @@ def policy_agent(path: Path | str):
     return TorchPolicyAgent(path, loaded=(policy, settings))
 
 
+def aim_short(obs: np.ndarray, margin: float) -> np.ndarray:
+    """A state observation whose target is moved ``margin`` (m) out along the flower's facing
+    normal, toward the vehicle: the point a policy fed it is asked to hold."""
+    from skygrip_env import state_layout
+
+    layout = state_layout("state")
+    moved = np.array(obs, dtype=np.float32, copy=True)
+    moved[layout.target_rel] += margin * moved[layout.target_normal]
+    return moved
+
+
+#: m, the largest ``hold_margin`` a policy may carry (the success ball's radius is 5 cm).
+MAX_HOLD_MARGIN = 0.05
+
+
+def hold_margin_of(settings: dict) -> float:
+    """A policy's ``hold_margin`` (m, 0 if unset): how far out along the flower's facing normal
+    the agent moves the target it feeds the network, so the policy holds that much clear."""
+    margin = float(settings.get("hold_margin", 0.0))
+    if not 0.0 <= margin <= MAX_HOLD_MARGIN:
+        raise ConfigError(f"hold_margin={margin} must be within [0, {MAX_HOLD_MARGIN}] m")
+    return margin
+
+
+def set_hold_margin(src: Path, dst: Path, margin: float) -> None:
+    """Write ``src``'s policy to ``dst`` with ``settings["hold_margin"] = margin`` (m); weights unchanged."""
+    torch = _torch()
+    hold_margin_of({"hold_margin": margin})
+    blob = torch.load(Path(src), map_location="cpu", weights_only=True)
+    blob = {**blob, "settings": {**blob["settings"], "hold_margin": float(margin)}}
+    tmp = Path(dst).with_name(Path(dst).name + ".tmp")
+    torch.save(blob, tmp)
+    tmp.replace(dst)
+
+
 class TorchPolicyAgent:
     """A policy saved by :func:`save_policy` as an evaluate.py agent (``torch:PATH``), state observations."""
 
@@ -165,6 +200,7 @@ class TorchPolicyAgent:
         self.policy, self.settings = loaded if loaded is not None else load_policy(Path(path))
         self.obs_frame = check_obs_frame(str(self.settings.get("obs_frame", "world")))
         self.fine_features = bool(self.settings.get("fine_features", False))
+        self.hold_margin = hold_margin_of(self.settings)
         self._torch = _torch()
 
     def reset(self, seed: int | None = None) -> None:
@@ -173,7 +209,10 @@ class TorchPolicyAgent:
     def act(self, obs) -> np.ndarray:
         if isinstance(obs, dict):
             raise ConfigError("this policy reads state observations (obs_mode='state')")
-        state = _prepare(np.asarray(obs)[None], self.obs_frame, self.fine_features)
+        obs = np.asarray(obs)
+        if self.hold_margin:
+            obs = aim_short(obs, self.hold_margin)
+        state = _prepare(obs[None], self.obs_frame, self.fine_features)
         with self._torch.no_grad():
             return self.policy(self._torch.as_tensor(state))[0].numpy()
 
@@ -346,4 +385,5 @@ class _InMemoryAgent(TorchPolicyAgent):
     def __init__(self, policy, obs_frame: str, fine_features: bool = False) -> None:  # noqa: D107
         self.policy, self.settings, self.obs_frame = policy.eval(), {}, obs_frame
         self.fine_features = fine_features
+        self.hold_margin = 0.0
         self._torch = _torch()

@@ -53,7 +53,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_agents.imitation import MLPPolicy, _torch, _write_run, load_policy
+from skygrip_agents.imitation import MLPPolicy, _torch, _write_run, hold_margin_of, load_policy
 from skygrip_agents.perception.localization import project
 from skygrip_env import (
     FINE_FEATURES,
@@ -251,6 +251,7 @@ class StudentAgent:
         self.track = bool(getattr(self.policy, "visibility", False))
         self.track_gain = float(self.settings.get("track_gain", TRACK_GAIN))
         self.scan = self.track and bool(self.settings.get("scan", False))
+        self.hold_margin = hold_margin_of(self.settings)
         self._torch = torch
         self.reset()
 
@@ -269,6 +270,8 @@ class StudentAgent:
                 if self.scan and self._position is None:  # not seen yet: look around
                     return scan_action(obs["state"])
                 target = t.as_tensor(tracked)[None]
+            if self.hold_margin:
+                target = t.as_tensor(aim_short(target[0].numpy(), self.hold_margin))[None]
             action = self.policy.control(batch[2], target)
         return action[0].numpy()
 
@@ -295,6 +298,15 @@ class StudentAgent:
     def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
         """stable-baselines3-compatible: (action, state)."""
         return self.act(observation), state
+
+
+def aim_short(target: np.ndarray, margin: float) -> np.ndarray:
+    """``target`` (target - EE and the facing normal, heading frame) moved ``margin`` (m) out
+    along its normal, toward the vehicle: the point control is asked to hold."""
+    normal = target[3:6] / max(float(np.linalg.norm(target[3:6])), 1e-9)
+    moved = np.array(target, dtype=np.float32, copy=True)
+    moved[:3] += margin * normal
+    return moved
 
 
 def scan_action(state: np.ndarray) -> np.ndarray:

@@ -8,7 +8,10 @@ it holds, ~1.8 MB for the PPO recipes) and its ``vecnormalize.pkl`` into
 ``config.yml`` and ``args.yml``, writes ``command.txt`` (the train.py command that
 made the run) and, with ``--result``, the evaluate.py summary as ``result.json``.
 ``--rl`` makes it the env's ``pretrained:rl`` in ``agents/policies/index.yml``.
-A BC / DAgger run (``policy.pt``) ships its ``policy.pt`` with the same records.
+A BC / DAgger / student run (``policy.pt``) ships its ``policy.pt`` with the same records;
+``--hold-margin M`` (m, 0-0.05) sets the shipped copy's ``hold_margin``: the agent moves the
+target it feeds the network ``M`` out along the flower's facing normal, so it holds that much
+clear of the flower (the weights are the run's; ``command.txt`` records this command too).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from pathlib import Path
 import yaml
 
 from skygrip_agents import cli
+from skygrip_agents.imitation import MAX_HOLD_MARGIN
 from skygrip_agents.pretrained import POLICIES
 from skygrip_agents.training import algo_class
 from skygrip_env import ConfigError
@@ -50,23 +54,40 @@ def train_command(args: dict) -> str:
     return " ".join(parts)
 
 
-def ship(run: Path, rl: bool, result: Path | None) -> Path:
+def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = None) -> Path:
     args = yaml.safe_load((run / "args.yml").read_text())
     algo, env_id = str(args["algo"]), str(args["env"])
+    has_pt = (run / "policy.pt").is_file()
+    if hold_margin is not None:
+        if not has_pt:
+            raise ConfigError("--hold-margin applies to BC / DAgger / student runs (policy.pt); "
+                              f"{run} holds an SB3 model")
+        if not 0.0 <= hold_margin <= MAX_HOLD_MARGIN:
+            raise ConfigError(f"--hold-margin={hold_margin} must be within [0, {MAX_HOLD_MARGIN}] m")
     out = POLICIES / env_id / algo
     out.mkdir(parents=True, exist_ok=True)
-    if (run / "policy.pt").is_file():
-        from skygrip_agents.imitation import load_policy
+    if has_pt:
+        from skygrip_agents.imitation import load_policy, set_hold_margin
 
         load_policy(run / "policy.pt")  # it loads
-        shutil.copyfile(run / "policy.pt", out / "policy.pt")
+        if hold_margin is None:
+            if (run / "policy.pt").resolve() != (out / "policy.pt").resolve():
+                shutil.copyfile(run / "policy.pt", out / "policy.pt")
+        else:
+            set_hold_margin(run / "policy.pt", out / "policy.pt", hold_margin)
     else:
         algo_class(algo).load(run / "best_model.zip", device="cpu")  # it loads
         shutil.copyfile(run / "best_model.zip", out / "model.zip")
     for name in ("config.yml", "args.yml", "vecnormalize.pkl"):
-        if (run / name).is_file():
+        if (run / name).is_file() and (run / name).resolve() != (out / name).resolve():
             shutil.copyfile(run / name, out / name)
-    (out / "command.txt").write_text(train_command(args) + "\n")
+    command = train_command(args) + "\n"
+    if hold_margin is not None:
+        config = yaml.safe_load((out / "config.yml").read_text()) if (out / "config.yml").is_file() else {}
+        config["hold_margin"] = float(hold_margin)
+        (out / "config.yml").write_text(yaml.safe_dump(config))
+        command += f"python scripts/ship_policy.py RUN --hold-margin {hold_margin:g}\n"
+    (out / "command.txt").write_text(command)
     if result is not None:
         shutil.copyfile(result, out / "result.json")
     if rl:
@@ -84,11 +105,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("run", type=Path)
     p.add_argument("--rl", action="store_true", help="make it the env's pretrained:rl")
     p.add_argument("--result", type=Path, help="evaluate.py JSON of this model on the report seeds")
+    p.add_argument("--hold-margin", type=float, metavar="M",
+                   help="m: the shipped BC / DAgger / student policy holds M out along the flower's normal")
     args = p.parse_args(argv)
     with cli.exit_on_error():
         if not ((args.run / "best_model.zip").is_file() or (args.run / "policy.pt").is_file()):
             raise ConfigError(f"{args.run} has no best_model.zip or policy.pt")
-        print(f"wrote {ship(args.run, args.rl, args.result)}")
+        print(f"wrote {ship(args.run, args.rl, args.result, args.hold_margin)}")
 
 
 if __name__ == "__main__":

@@ -178,3 +178,61 @@ def test_train_py_beta_is_for_dagger(tmp_path):
     run = train_dagger("SkyGrip-Hover-v0", rounds=2, episodes_per_round=1, beta=0.8, out=tmp_path, epochs=1)
     log = yaml.safe_load((run / "config.yml").read_text())["round_log"]
     assert log[1]["expert_share"] == pytest.approx(0.8)
+
+
+def test_hold_margin_feeds_the_policy_a_target_moved_out_along_the_normal(tmp_path):
+    from skygrip_agents.imitation import aim_short, set_hold_margin
+    from skygrip_agents.pretrained import policy_dir
+
+    shipped = policy_dir("SkyGrip-Approach-v0", "dagger") / "policy.pt"
+    set_hold_margin(shipped, tmp_path / "policy.pt", 0.03)
+    set_hold_margin(shipped, tmp_path / "plain.pt", 0.0)
+    plain, held = TorchPolicyAgent(tmp_path / "plain.pt"), TorchPolicyAgent(tmp_path / "policy.pt")
+    assert held.hold_margin == 0.03 and plain.hold_margin == 0.0
+    weights = "net.0.weight"
+    np.testing.assert_array_equal(held.policy.state_dict()[weights], plain.policy.state_dict()[weights])
+    layout = state_layout("state")
+    obs, _ = gym.make("SkyGrip-Approach-v0").reset(seed=5)
+    moved = aim_short(obs, 0.03)
+    np.testing.assert_allclose(moved[layout.target_rel] - obs[layout.target_rel],
+                               0.03 * obs[layout.target_normal], atol=1e-7)
+    np.testing.assert_array_equal(np.delete(moved, np.r_[layout.target_rel]),
+                                  np.delete(obs, np.r_[layout.target_rel]))
+    np.testing.assert_array_equal(held.act(obs), plain.act(moved))
+    assert not np.array_equal(held.act(obs), plain.act(obs))
+
+
+def test_hold_margin_out_of_range_is_refused(tmp_path):
+    from skygrip_agents.imitation import hold_margin_of, set_hold_margin
+    from skygrip_agents.pretrained import policy_dir
+
+    with pytest.raises(ConfigError, match=r"hold_margin=0.2 must be within \[0, 0.05\] m"):
+        hold_margin_of({"hold_margin": 0.2})
+    with pytest.raises(ConfigError, match="hold_margin=-0.01"):
+        set_hold_margin(policy_dir("SkyGrip-Approach-v0", "dagger") / "policy.pt", tmp_path / "p.pt", -0.01)
+    assert not (tmp_path / "p.pt").exists()
+
+
+def test_a_held_policy_hovers_its_margin_further_out(tmp_path):
+    """Flown to the end, the shipped Approach DAgger (3 cm margin) holds its end-effector 2-4 cm
+    further out along the flower's normal than its weights with no margin, and still succeeds."""
+    from skygrip_agents.imitation import set_hold_margin
+    from skygrip_agents.pretrained import policy_dir
+
+    shipped = policy_dir("SkyGrip-Approach-v0", "dagger") / "policy.pt"
+    set_hold_margin(shipped, tmp_path / "plain.pt", 0.0)
+    agents = {0.0: TorchPolicyAgent(tmp_path / "plain.pt"), 0.03: TorchPolicyAgent(shipped)}
+    assert agents[0.03].hold_margin == 0.03
+    env = gym.make("SkyGrip-Approach-v0", hold_time=3.0)
+    out = {}
+    for margin, agent in agents.items():
+        obs, info = env.reset(seed=11)
+        along = []
+        for _ in range(600):
+            obs, _, term, trunc, info = env.step(agent.act(obs))
+            along.append(float((np.asarray(info["ee_pos"]) - info["target_pos"]) @ info["target_normal"]))
+            if term or trunc:
+                break
+        assert info["is_success"], margin
+        out[margin] = np.median(along[-50:])
+    assert 0.02 <= out[0.03] - out[0.0] <= 0.04, out

@@ -26,3 +26,32 @@ def test_train_command_keeps_the_flags_that_change_the_run_and_drops_defaults():
     ppo = {"algo": "ppo", "env": "SkyGrip-Align-v0", "seed": 1, "eval_freq": 50000, "eval_episodes": 10}
     assert ship_policy.train_command(ppo) == (
         "python train.py --algo ppo --env SkyGrip-Align-v0 --seed 1 --eval-freq 50000")
+
+
+def test_hold_margin_ships_the_runs_weights_with_the_margin(tmp_path, monkeypatch):
+    import pytest
+    import torch
+    import yaml
+
+    from skygrip_agents.imitation import TorchPolicyAgent, train_dagger
+    from skygrip_env import ConfigError
+
+    monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")
+    run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
+    (run / "args.yml").write_text(yaml.safe_dump({"algo": "dagger", "env": "SkyGrip-Hover-v0", "seed": 0}))
+    out = ship_policy.ship(run, rl=False, result=None, hold_margin=0.02)
+    assert TorchPolicyAgent(out / "policy.pt").hold_margin == 0.02
+    shipped, trained = (torch.load(p, weights_only=True) for p in (out / "policy.pt", run / "policy.pt"))
+    assert all(torch.equal(shipped["state_dict"][k], v) for k, v in trained["state_dict"].items())
+    assert "hold_margin" not in trained["settings"]
+    assert yaml.safe_load((out / "config.yml").read_text())["hold_margin"] == 0.02
+    assert (out / "command.txt").read_text().splitlines() == [
+        "python train.py --algo dagger --env SkyGrip-Hover-v0 --seed 0",
+        "python scripts/ship_policy.py RUN --hold-margin 0.02"]
+    with pytest.raises(ConfigError, match=r"--hold-margin=0.5 must be within \[0, 0.05\] m"):
+        ship_policy.ship(run, rl=False, result=None, hold_margin=0.5)
+    sb3 = tmp_path / "sb3"
+    sb3.mkdir()
+    (sb3 / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "env": "SkyGrip-Hover-v0", "seed": 0}))
+    with pytest.raises(ConfigError, match="applies to BC / DAgger / student runs"):
+        ship_policy.ship(sb3, rl=False, result=None, hold_margin=0.02)

@@ -294,3 +294,23 @@ def test_student_with_scan_looks_around_until_the_first_sighting():
     assert not np.array_equal(agent.act(obs), scan_action(obs["state"]))  # the track holds it
     with pytest.raises(ConfigError, match="scan=True needs track=True"):
         train_student("SkyGrip-Align-v0", scan=True, track=False)
+
+
+def test_student_hold_margin_feeds_control_its_track_moved_out_along_the_normal():
+    from skygrip_agents.student import aim_short, preprocess
+
+    torch.manual_seed(0)
+    policy = CNNPolicy(visibility=True)
+    held = StudentAgent(policy=policy, settings={"hold_margin": 0.02})
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=3)
+    target = np.array([0.3, 0.1, 0.0, -0.6, 0.0, 0.8], np.float32)  # a normal of length 1
+    np.testing.assert_allclose(aim_short(target, 0.02), [0.3 - 0.012, 0.1, 0.016, -0.6, 0.0, 0.8], atol=1e-7)
+    policy.perceive_seen = lambda *batch: (torch.as_tensor(target)[None], torch.tensor([5.0]))
+    _, _, state = preprocess(obs)
+    with torch.no_grad():
+        want = policy.control(torch.as_tensor(state)[None], torch.as_tensor(aim_short(target, 0.02))[None])
+        plain = policy.control(torch.as_tensor(state)[None], torch.as_tensor(target)[None])
+    np.testing.assert_allclose(held.act(obs), want[0].numpy(), atol=1e-6)
+    assert not np.allclose(want, plain)
+    with pytest.raises(ConfigError, match="hold_margin=0.1 must be within"):
+        StudentAgent(policy=policy, settings={"hold_margin": 0.1})

@@ -11,6 +11,7 @@ fine_features: true
 hidden:
 - 256
 - 256
+hold_margin: 0.03
 learning_rate: 0.001
 obs_dim: 38
 obs_frame: heading
