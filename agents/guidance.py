@@ -35,6 +35,7 @@ ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the
 # Per step: the wind level rises within a few steps of a gust and decays over ~2 s, so the
 # wind-dependent safety comes on at once and does not flicker between gusts.
 _WIND_ATTACK, _WIND_DECAY = 0.3, 0.01
+_MEAN_GAIN = 0.005  # per step: the slow mean of the disturbance estimate (~4 s at 50 Hz)
 
 
 @dataclass
@@ -110,6 +111,9 @@ class Guidance:
         self._ref: np.ndarray | None = None  # m, world
         self._wind = 0.0  # N, low-passed magnitude of the disturbance estimate
         self._force = np.zeros(3)  # N, world: the latest disturbance estimate
+        self._unwind = 0.0  # m, low-passed swing of the lean a gust away from the flower takes
+        self._slow_force = np.zeros(3)  # N, world: the disturbance estimate's slow mean
+        self._slow_samples = 0
         self._creep = False  # goal(): APPROACH's last leg at align_speed (not yet facing the flower)
 
     def restart(self) -> None:
@@ -135,9 +139,37 @@ class Guidance:
 
     @property
     def hold_offset(self) -> float:
-        """How far out along the normal (m) ALIGN and HOLD aim: ``hold_backoff`` plus the wind's share."""
+        """How far out along the normal (m) ALIGN and HOLD aim: ``hold_backoff`` plus the wind's
+        share, plus ``unwind_backoff`` times the swing a push away from the flower's lean will
+        unwind (:meth:`observe_unwind`), faded in with the wind level as the barriers are."""
         s = self.settings
-        return min(s.hold_backoff + s.gust_backoff * self._wind, max(s.max_backoff, s.hold_backoff))
+        offset = min(s.hold_backoff + s.gust_backoff * self._wind, max(s.max_backoff, s.hold_backoff))
+        if s.unwind_backoff > 0.0:
+            calm, strong = s.barrier_wind
+            fade = 1.0 if strong <= calm else min(max((self._wind - calm) / (strong - calm), 0.0), 1.0)
+            offset += s.unwind_backoff * self._unwind * fade
+        return offset
+
+    def observe_unwind(self, normal: np.ndarray) -> float:
+        """Take in the swing (m) the end-effector may make toward the flower facing ``normal``
+        when a gust pushing *away* from it dies: holding against a push takes a lean toward
+        the flower, which swings the arm's tip (``ARM_HANG`` below the body) out by ``ARM_HANG``
+        times the lean's sine; leveling brings it back in. The swing counted is that of the
+        push now beyond the push of the disturbance estimate's slow mean (~4 s; a steady wind
+        does not die).
+        Low-passed fast to rise and slow to decay (as the wind level), so the hold stays out
+        while the vehicle levels after the gust. Returns the low-passed swing."""
+        self._slow_samples += 1  # a running mean at first, then exponential
+        self._slow_force += max(_MEAN_GAIN, 1.0 / self._slow_samples) * (self._force - self._slow_force)
+
+        def swing(force: np.ndarray) -> float:
+            away = max(0.0, float(np.dot(force, normal)))
+            return -ARM_HANG * away / math.hypot(away, WEIGHT)
+
+        excess = max(0.0, swing(self._force) - swing(self._slow_force))
+        gain = _WIND_ATTACK if excess > self._unwind else _WIND_DECAY
+        self._unwind += gain * (excess - self._unwind)
+        return self._unwind
 
     # ------------------------------------------------------------------ FSM inputs
     def fsm_inputs(self, t: float, target: Target | None, p: np.ndarray, v: np.ndarray,
@@ -214,6 +246,8 @@ class Guidance:
             self._search_yaw += s.search_yaw_rate * self.control_dt
             return np.array([p[0], p[1], s.search_altitude]), self._search_yaw
         self._search_yaw = None
+        if s.unwind_backoff > 0.0 and not s.free_space_target:
+            self.observe_unwind(target.normal)
         standoff = Standoff.of(target)
         p_des = standoff.uav
         if mode == Mode.APPROACH:

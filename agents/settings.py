@@ -88,6 +88,14 @@ class ExpertSettings:
     # lower the contacts in wind on development seeds; the barriers do).
     gust_backoff: float = 0.0  # m/N
     max_backoff: float = 0.04  # m
+    # ... and this many times the swing of the arm's tip that a push *away* from the flower's
+    # lean will unwind when the push dies (Guidance.observe_unwind), faded in as the barriers
+    # are: leaning toward the flower against a gust swings the tip out, leveling after it
+    # swings the tip back in while the body, still leaning, closes in. 0: off. Development
+    # seeds 4000-4299 (Align, wind 2 + 1.5 m/s): 4 contacts -> 1 (90.3% -> 91.3% success);
+    # 4000-4199 Approach in that wind 1 -> 0 (98.5% either way), Align in wind 3 + 1 m/s 0 -> 0
+    # (98.5% -> 98.0%). 1.5: the same contacts, success down 2-3.5 points.
+    unwind_backoff: float = 1.0
     # Largest command delay (agent steps) the expert estimates and predicts over
     # (skygrip_agents.delay); 0: assume none.
     max_delay: int = 6
@@ -123,6 +131,7 @@ class ExpertSettings:
         check_range("barrier_wind[1]", self.barrier_wind[1], self.barrier_wind[0], 20.0)
         check_range("gust_backoff", self.gust_backoff, 0.0, 1.0)
         check_range("max_backoff", self.max_backoff, 0.0, 0.04)
+        check_range("unwind_backoff", self.unwind_backoff, 0.0, 5.0)
         check_int("max_delay", self.max_delay, 0, 20)
         check_choice("perception", self.perception, DETECTOR_KINDS)
 

@@ -284,3 +284,38 @@ def test_barrier_raises_the_position_weight_by_its_scale_and_clear_restores_it()
     assert mppi._weights_cost[kern.W_POS] == pytest.approx(100.0)
     mppi.clear_barrier()
     assert mppi._weights_cost[kern.W_POS] == 50.0
+
+
+def test_a_gust_away_from_the_flower_holds_further_out_until_the_vehicle_has_leveled():
+    normal = np.array([-1.0, 0.0, 0.0])  # the flower faces -x; pushes along -x push away from it
+    hang, weight = -EE[2], spec.TOTAL_MASS * spec.GRAVITY
+    g = Guidance(ExpertSettings(), 0.02)
+
+    def push(force: float, steps: int) -> None:
+        for _ in range(steps):
+            g.observe_disturbance(np.array([-force, 0.0, 0.0]))
+            g.observe_unwind(normal)
+
+    push(1.0, 2000)  # a steady 1 N away (40 s): the slow mean has it, a steady wind does not die
+    assert g.hold_offset < 1e-4
+    push(3.0, 15)  # a gust to 3 N away: the lean toward the flower it takes will unwind
+    excess = hang * (3.0 / np.hypot(3.0, weight) - 1.0 / np.hypot(1.0, weight))
+    assert 0.8 * excess < g.hold_offset < 1.05 * excess
+    held = g.hold_offset
+    push(1.0, 15)  # the gust dies: the hold stays out while the vehicle levels
+    assert g.hold_offset > 0.8 * held
+    g.reset()
+    push(3.0, 2000)
+    push(1.0, 15)  # not counted: a push that falls below its slow mean (the steady wind is taken to stay)
+    assert g.hold_offset < 1e-4
+    g = Guidance(ExpertSettings(unwind_backoff=0.0), 0.02)  # off: the same pushes, no offset
+    push(1.0, 2000)
+    push(3.0, 15)
+    assert g.observe_unwind(normal) > 0.8 * excess and g.hold_offset == 0.0
+
+
+def test_holding_out_for_the_unwind_stops_the_contacts_of_dying_gusts():
+    # Development seeds on which the expert without it touched the flower as a gust away from it died.
+    seeds = [4031, 4086, 4222]
+    assert _contacts(settings_for_env("SkyGrip-Align-v0", unwind_backoff=0.0), seeds) >= 2
+    assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
