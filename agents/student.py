@@ -66,7 +66,7 @@ from skygrip_env import (
 )
 from skygrip_env import robot_spec as spec
 
-__all__ = ["IMAGE_SIZE", "CNNPolicy", "StudentAgent", "preprocess", "train_student"]
+__all__ = ["IMAGE_SIZE", "CNNPolicy", "StudentAgent", "plate_clearance", "preprocess", "train_student"]
 
 #: (height, width) the student's network sees; larger camera images are averaged down to it.
 IMAGE_SIZE = (60, 80)
@@ -81,6 +81,15 @@ TRACK_GAIN = 0.2
 VIEW_MARGIN = 4
 #: rad/s, the yaw rate of the look-around before the first sighting (StudentAgent with ``scan``).
 SCAN_YAW_RATE = 0.8
+#: m, the plate's front face ahead of the arm camera, along its optical axis (robot_spec).
+PLATE_DEPTH = float(spec.EE_OFFSET[0] - spec.CAMERA_OFFSET[0])
+#: agent steps (0.5 s at the envs' default 50 Hz) and m/s: the clearance reflex's level climb
+#: (StudentAgent with ``clearance_reflex``), restarted by every frame that sees something near.
+REFLEX_STEPS, REFLEX_CLIMB_RATE = 25, 1.0
+#: s, the clearance reflex also fires when the plate would reach what it sees within this time
+#: at the rate the clearance is closing (StudentAgent with ``clearance_reflex``).
+REFLEX_TIME_TO_CONTACT = 0.15
+_REFLEX_CLIMB_GAIN, _REFLEX_MAX_CLIMB_ACCEL = 10.0, 10.0  # 1/s, m/s^2
 _SCAN_LEVEL_GAIN = 8.0  # 1/s, body rate per radian between body z and the wanted thrust axis
 _SCAN_DRIFT_GAIN = 1.5  # 1/s, horizontal acceleration per m/s of drift
 _SCAN_CLIMB_GAIN = 2.0  # 1/s, vertical acceleration per m/s of climb or sink
@@ -252,12 +261,17 @@ class StudentAgent:
         self.track_gain = float(self.settings.get("track_gain", TRACK_GAIN))
         self.scan = self.track and bool(self.settings.get("scan", False))
         self.hold_margin = hold_margin_of(self.settings)
+        self.clearance_reflex = float(self.settings.get("clearance_reflex", 0.0))
+        if not 0.0 <= self.clearance_reflex <= 0.1:
+            raise ConfigError(f"clearance_reflex={self.clearance_reflex} must be within [0, 0.1] m")
         self._torch = torch
         self.reset()
 
     def reset(self, seed: int | None = None) -> None:
         self._position = self._normal = None  # the world-frame track
         self._sightings = 0
+        self._escape = 0  # steps of the clearance reflex's climb left
+        self._clearance: float | None = None  # m, the plate's depth clearance at the last step
 
     def act(self, obs) -> np.ndarray:
         rgb, depth, state = preprocess(obs)
@@ -269,6 +283,16 @@ class StudentAgent:
                 tracked = self._follow(target[0].numpy(), float(logit[0]), np.asarray(obs["state"], float))
                 if self.scan and self._position is None:  # not seen yet: look around
                     return scan_action(obs["state"])
+            if self.clearance_reflex:
+                clearance = plate_clearance(obs["depth"])
+                closing = 0.0 if self._clearance is None or not math.isfinite(clearance + self._clearance) \
+                    else (self._clearance - clearance) / 0.02
+                self._clearance = clearance
+                if clearance < self.clearance_reflex or clearance < REFLEX_TIME_TO_CONTACT * closing:
+                    self._escape = REFLEX_STEPS
+                if self._escape > 0:  # something is at the plate: climb clear, level
+                    self._escape -= 1
+                    return escape_action(obs["state"])
                 target = t.as_tensor(tracked)[None]
             if self.hold_margin:
                 target = t.as_tensor(aim_short(target[0].numpy(), self.hold_margin))[None]
@@ -313,19 +337,59 @@ def scan_action(state: np.ndarray) -> np.ndarray:
     """The rates action of the look-around (hand-written, not learned): hover level, lean
     against horizontal drift, hold the height, turn at :data:`SCAN_YAW_RATE`, and keep the arm
     where the last action put it. ``state``: the rgbd observation's state (world frame)."""
+    return _level_action(state, climb_rate=0.0, yaw_rate=SCAN_YAW_RATE)
+
+
+def escape_action(state: np.ndarray) -> np.ndarray:
+    """The clearance reflex's rates action (hand-written): level, lean against horizontal drift,
+    climb at :data:`REFLEX_CLIMB_RATE`, no turn, the arm held. Level because backing off means
+    pitching, which swings the arm's tip (0.29 m below the body) toward the flower."""
+    return _level_action(state, climb_rate=REFLEX_CLIMB_RATE, yaw_rate=0.0, climb_gain=_REFLEX_CLIMB_GAIN,
+                         max_climb_accel=_REFLEX_MAX_CLIMB_ACCEL)
+
+
+def _level_action(state: np.ndarray, climb_rate: float, yaw_rate: float, climb_gain: float = _SCAN_CLIMB_GAIN,
+                  max_climb_accel: float = math.inf) -> np.ndarray:
     state = np.asarray(state, dtype=float)
     rot = quat_to_mat(state[_STATE.uav_quat])
     v = state[_STATE.uav_vel]
-    accel = np.array([-_SCAN_DRIFT_GAIN * v[0], -_SCAN_DRIFT_GAIN * v[1], -_SCAN_CLIMB_GAIN * v[2]])
+    accel = np.array([-_SCAN_DRIFT_GAIN * v[0], -_SCAN_DRIFT_GAIN * v[1],
+                      min(-climb_gain * (v[2] - climb_rate), max_climb_accel)])
     wanted = accel + np.array([0.0, 0.0, spec.GRAVITY])  # the thrust direction that gives it
     rates = rot.T @ (_SCAN_LEVEL_GAIN * np.cross(rot[:, 2], wanted / np.linalg.norm(wanted)))
     thrust = spec.TOTAL_MASS * float(np.linalg.norm(wanted)) / max(float(rot[2, 2]), 0.5)
     action = np.empty(6)
     action[0] = spec.thrust_to_action(min(thrust, spec.MAX_COLLECTIVE_THRUST))
     action[1:3] = rates[0:2] / spec.MAX_BODY_RATES[0:2]
-    action[3] = SCAN_YAW_RATE / spec.MAX_BODY_RATES[2]
+    action[3] = yaw_rate / spec.MAX_BODY_RATES[2]
     action[4:6] = state[_STATE.prev_action][4:6]
     return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+
+def plate_clearance(depth: np.ndarray, rank: int = 5) -> float:
+    """Distance (m) from the end-effector plate to what the arm camera's ``depth`` image
+    (metric, 0 = no return; (H, W) or (H, W, 1)) sees nearest it: the ``rank``-th smallest
+    over the pixels (a few stray noisy pixels do not count), ``inf`` with fewer returns.
+    The plate and the camera sit on the same link, the plate centred on the camera's optical
+    axis :data:`PLATE_DEPTH` ahead of it, so in the camera frame it is a fixed box and every
+    valid pixel is a point of the scene."""
+    depth = np.asarray(depth, dtype=np.float32)
+    if depth.ndim == 3:  # (H, W, 1), as the observation holds it
+        depth = depth[..., 0]
+    height, width = depth.shape
+    k = spec.camera_intrinsics(width, height)
+    v, u = np.nonzero(depth > 0.0)
+    if v.size < rank:
+        return math.inf
+    z = depth[v, u]
+    x = (u + 0.5 - k[0, 2]) / k[0, 0] * z
+    y = (v + 0.5 - k[1, 2]) / k[1, 1] * z
+    half_y, half_z = spec.PLATE_HALF_SIZE[1], spec.PLATE_HALF_SIZE[2]  # the plate's lateral half sizes
+    dx = np.maximum(np.abs(x) - half_y, 0.0)
+    dy = np.maximum(np.abs(y) - half_z, 0.0)
+    dz = np.maximum(np.maximum(z - PLATE_DEPTH, PLATE_DEPTH - 2 * spec.PLATE_HALF_SIZE[0] - z), 0.0)
+    dist = np.sqrt(dx * dx + dy * dy + dz * dz)
+    return float(np.partition(dist, rank - 1)[rank - 1])
 
 
 def in_view(obs, privileged: np.ndarray, standoff: float, margin: float = VIEW_MARGIN) -> bool:

@@ -314,3 +314,61 @@ def test_student_hold_margin_feeds_control_its_track_moved_out_along_the_normal(
     assert not np.allclose(want, plain)
     with pytest.raises(ConfigError, match="hold_margin=0.1 must be within"):
         StudentAgent(policy=policy, settings={"hold_margin": 0.1})
+
+
+def test_plate_clearance_from_depth_is_the_distance_to_the_nearest_seen_point():
+    from skygrip_agents.student import PLATE_DEPTH, plate_clearance
+
+    wall = np.full((120, 160, 1), PLATE_DEPTH + 0.05, np.float32)  # a wall 5 cm ahead of the plate
+    assert plate_clearance(wall) == pytest.approx(0.05, abs=1e-6)
+    wall[60, 80] = PLATE_DEPTH + 0.001  # a few stray pixels do not count
+    assert plate_clearance(wall) == pytest.approx(0.05, abs=1e-6)
+    assert plate_clearance(np.zeros((120, 160), np.float32)) == np.inf  # no return at all
+    beside = np.zeros((120, 160), np.float32)
+    beside[50:70, 150:160] = PLATE_DEPTH  # at the plate's depth, off to the side of it
+    assert 0.02 < plate_clearance(beside) < 0.10
+    env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")  # the env's own plate-to-flower clearance
+    for seed in range(4):
+        obs, info = env.reset(seed=seed)
+        assert plate_clearance(obs["depth"]) == pytest.approx(info["ee_clearance"], abs=0.01), seed
+
+
+def test_escape_action_climbs_level():
+    from skygrip_agents.student import escape_action
+
+    layout = state_layout("rgbd")
+    env = gym.make("SkyGrip-Hover-v0", **QUIET)
+    obs, _ = env.reset(seed=4)  # Hover starts perturbed: 9 deg of tilt, drifting
+    start = obs[layout.uav_pos].copy()
+    for step in range(25):  # 0.5 s
+        obs, _, terminated, truncated, info = env.step(escape_action(obs[:layout.size]))
+        assert not (terminated or truncated), info.get("termination_reason")
+        w, x, y, z = obs[layout.uav_quat]
+        assert 1 - 2 * (x * x + y * y) > np.cos(np.radians(10 if step < 10 else 4))  # levels at once
+    rise = obs[layout.uav_pos] - start
+    assert rise[2] > 0.3 and np.linalg.norm(rise[:2]) < 0.15  # ~1 m/s up within 0.2 s
+
+
+def test_student_clearance_reflex_climbs_when_the_plate_nears_what_it_sees():
+    from skygrip_agents.student import PLATE_DEPTH, REFLEX_STEPS, escape_action
+
+    policy = CNNPolicy(visibility=True)
+    agent = StudentAgent(policy=policy, settings={"clearance_reflex": 0.01})
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=2)
+    policy.perceive_seen = lambda *batch: (torch.zeros(1, 6), torch.tensor([5.0]))
+
+    def at(clearance: float) -> dict:
+        return {**obs, "depth": np.full_like(obs["depth"], PLATE_DEPTH + clearance)}
+
+    assert not np.array_equal(agent.act(at(0.10)), escape_action(obs["state"]))  # clear: control
+    assert not np.array_equal(agent.act(at(0.10)), escape_action(obs["state"]))  # not closing
+    np.testing.assert_array_equal(agent.act(at(0.005)), escape_action(obs["state"]))  # 5 mm: climb
+    for _ in range(REFLEX_STEPS - 1):  # ... for the reflex's time, whatever it sees
+        np.testing.assert_array_equal(agent.act(at(0.10)), escape_action(obs["state"]))
+    assert not np.array_equal(agent.act(at(0.10)), escape_action(obs["state"]))
+    agent.reset()
+    agent.act(at(0.05))
+    # 5 cm -> 4 cm in one step (0.5 m/s): the plate would be there within 0.15 s
+    np.testing.assert_array_equal(agent.act(at(0.04)), escape_action(obs["state"]))
+    with pytest.raises(ConfigError, match="clearance_reflex=0.5 must be within"):
+        StudentAgent(policy=policy, settings={"clearance_reflex": 0.5})
