@@ -184,10 +184,15 @@ def hold_margin_of(settings: dict) -> float:
 
 def set_hold_margin(src: Path, dst: Path, margin: float) -> None:
     """Write ``src``'s policy to ``dst`` with ``settings["hold_margin"] = margin`` (m); weights unchanged."""
-    torch = _torch()
     hold_margin_of({"hold_margin": margin})
+    set_settings(src, dst, hold_margin=float(margin))
+
+
+def set_settings(src: Path, dst: Path, **values) -> None:
+    """Write ``src``'s policy to ``dst`` (atomically) with ``values`` in its settings; weights unchanged."""
+    torch = _torch()
     blob = torch.load(Path(src), map_location="cpu", weights_only=True)
-    blob = {**blob, "settings": {**blob["settings"], "hold_margin": float(margin)}}
+    blob = {**blob, "settings": {**blob["settings"], **values}}
     tmp = Path(dst).with_name(Path(dst).name + ".tmp")
     torch.save(blob, tmp)
     tmp.replace(dst)

@@ -283,21 +283,29 @@ class StudentAgent:
                 tracked = self._follow(target[0].numpy(), float(logit[0]), np.asarray(obs["state"], float))
                 if self.scan and self._position is None:  # not seen yet: look around
                     return scan_action(obs["state"])
-            if self.clearance_reflex:
-                clearance = plate_clearance(obs["depth"])
-                closing = 0.0 if self._clearance is None or not math.isfinite(clearance + self._clearance) \
-                    else (self._clearance - clearance) / 0.02
-                self._clearance = clearance
-                if clearance < self.clearance_reflex or clearance < REFLEX_TIME_TO_CONTACT * closing:
-                    self._escape = REFLEX_STEPS
-                if self._escape > 0:  # something is at the plate: climb clear, level
-                    self._escape -= 1
-                    return escape_action(obs["state"])
                 target = t.as_tensor(tracked)[None]
+            if self.clearance_reflex and self._reflex(obs["depth"]):  # something is at the plate
+                return escape_action(obs["state"])
             if self.hold_margin:
                 target = t.as_tensor(aim_short(target[0].numpy(), self.hold_margin))[None]
             action = self.policy.control(batch[2], target)
         return action[0].numpy()
+
+    def _reflex(self, depth: np.ndarray) -> bool:
+        """Whether the clearance reflex climbs this step: the plate is within ``clearance_reflex``
+        of what the depth image sees, or closing on it within :data:`REFLEX_TIME_TO_CONTACT`
+        (the clearance's change since the last step, at the envs' default 50 Hz); once fired,
+        it climbs for :data:`REFLEX_STEPS` steps."""
+        clearance = plate_clearance(depth)
+        closing = 0.0 if self._clearance is None or not math.isfinite(clearance + self._clearance) \
+            else (self._clearance - clearance) / 0.02
+        self._clearance = clearance
+        if clearance < self.clearance_reflex or clearance < REFLEX_TIME_TO_CONTACT * closing:
+            self._escape = REFLEX_STEPS
+        if self._escape > 0:
+            self._escape -= 1
+            return True
+        return False
 
     def _follow(self, estimate: np.ndarray, logit: float, world_state: np.ndarray) -> np.ndarray:
         """The target control reads (heading frame, as ``estimate``) after this frame's update."""

@@ -11,7 +11,10 @@ made the run) and, with ``--result``, the evaluate.py summary as ``result.json``
 A BC / DAgger / student run (``policy.pt``) ships its ``policy.pt`` with the same records;
 ``--hold-margin M`` (m, 0-0.05) sets the shipped copy's ``hold_margin``: the agent moves the
 target it feeds the network ``M`` out along the flower's facing normal, so it holds that much
-clear of the flower (the weights are the run's; ``command.txt`` records this command too).
+clear of the flower (the weights are the run's; ``command.txt`` records this command too);
+``--clearance-reflex M`` (m, 0-0.1) sets a camera-only student's ``clearance_reflex``: it climbs,
+level, when its depth image shows something within ``M`` of the end-effector plate or closing
+on it within 0.15 s (``skygrip_agents.student.StudentAgent``).
 """
 
 from __future__ import annotations
@@ -54,27 +57,35 @@ def train_command(args: dict) -> str:
     return " ".join(parts)
 
 
-def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = None) -> Path:
+def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = None,
+         clearance_reflex: float | None = None) -> Path:
     args = yaml.safe_load((run / "args.yml").read_text())
     algo, env_id = str(args["algo"]), str(args["env"])
     has_pt = (run / "policy.pt").is_file()
+    if clearance_reflex is not None:
+        if algo != "student":
+            raise ConfigError(f"--clearance-reflex applies to camera-only student runs; {run} is {algo}")
+        if not 0.0 <= clearance_reflex <= 0.1:
+            raise ConfigError(f"--clearance-reflex={clearance_reflex} must be within [0, 0.1] m")
     if hold_margin is not None:
         if not has_pt:
             raise ConfigError("--hold-margin applies to BC / DAgger / student runs (policy.pt); "
                               f"{run} holds an SB3 model")
         if not 0.0 <= hold_margin <= MAX_HOLD_MARGIN:
             raise ConfigError(f"--hold-margin={hold_margin} must be within [0, {MAX_HOLD_MARGIN}] m")
+    # settings of the shipped policy.pt beyond the run's (its weights stay the run's)
+    given = {"hold_margin": hold_margin, "clearance_reflex": clearance_reflex}
+    values = {key: float(value) for key, value in given.items() if value is not None}
     out = POLICIES / env_id / algo
     out.mkdir(parents=True, exist_ok=True)
     if has_pt:
-        from skygrip_agents.imitation import load_policy, set_hold_margin
+        from skygrip_agents.imitation import load_policy, set_settings
 
         load_policy(run / "policy.pt")  # it loads
-        if hold_margin is None:
-            if (run / "policy.pt").resolve() != (out / "policy.pt").resolve():
-                shutil.copyfile(run / "policy.pt", out / "policy.pt")
-        else:
-            set_hold_margin(run / "policy.pt", out / "policy.pt", hold_margin)
+        if values:
+            set_settings(run / "policy.pt", out / "policy.pt", **values)
+        elif (run / "policy.pt").resolve() != (out / "policy.pt").resolve():
+            shutil.copyfile(run / "policy.pt", out / "policy.pt")
     else:
         algo_class(algo).load(run / "best_model.zip", device="cpu")  # it loads
         shutil.copyfile(run / "best_model.zip", out / "model.zip")
@@ -82,11 +93,12 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
         if (run / name).is_file() and (run / name).resolve() != (out / name).resolve():
             shutil.copyfile(run / name, out / name)
     command = train_command(args) + "\n"
-    if hold_margin is not None:
+    if values:
         config = yaml.safe_load((out / "config.yml").read_text()) if (out / "config.yml").is_file() else {}
-        config["hold_margin"] = float(hold_margin)
+        config.update(values)
         (out / "config.yml").write_text(yaml.safe_dump(config))
-        command += f"python scripts/ship_policy.py RUN --hold-margin {hold_margin:g}\n"
+        command += "python scripts/ship_policy.py RUN" + "".join(
+            f" --{k.replace('_', '-')} {v:g}" for k, v in values.items()) + "\n"
     (out / "command.txt").write_text(command)
     if result is not None:
         shutil.copyfile(result, out / "result.json")
@@ -107,11 +119,13 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--result", type=Path, help="evaluate.py JSON of this model on the report seeds")
     p.add_argument("--hold-margin", type=float, metavar="M",
                    help="m: the shipped BC / DAgger / student policy holds M out along the flower's normal")
+    p.add_argument("--clearance-reflex", type=float, metavar="M",
+                   help="m: the shipped student climbs when its depth shows something within M of the plate")
     args = p.parse_args(argv)
     with cli.exit_on_error():
         if not ((args.run / "best_model.zip").is_file() or (args.run / "policy.pt").is_file()):
             raise ConfigError(f"{args.run} has no best_model.zip or policy.pt")
-        print(f"wrote {ship(args.run, args.rl, args.result, args.hold_margin)}")
+        print(f"wrote {ship(args.run, args.rl, args.result, args.hold_margin, args.clearance_reflex)}")
 
 
 if __name__ == "__main__":

@@ -50,6 +50,8 @@ def test_hold_margin_ships_the_runs_weights_with_the_margin(tmp_path, monkeypatc
         "python scripts/ship_policy.py RUN --hold-margin 0.02"]
     with pytest.raises(ConfigError, match=r"--hold-margin=0.5 must be within \[0, 0.05\] m"):
         ship_policy.ship(run, rl=False, result=None, hold_margin=0.5)
+    with pytest.raises(ConfigError, match="--clearance-reflex applies to camera-only student runs"):
+        ship_policy.ship(run, rl=False, result=None, clearance_reflex=0.01)
     sb3 = tmp_path / "sb3"
     sb3.mkdir()
     (sb3 / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "env": "SkyGrip-Hover-v0", "seed": 0}))

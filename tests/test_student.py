@@ -372,3 +372,21 @@ def test_student_clearance_reflex_climbs_when_the_plate_nears_what_it_sees():
     np.testing.assert_array_equal(agent.act(at(0.04)), escape_action(obs["state"]))
     with pytest.raises(ConfigError, match="clearance_reflex=0.5 must be within"):
         StudentAgent(policy=policy, settings={"clearance_reflex": 0.5})
+
+
+@pytest.mark.parametrize("settings", [{}, {"clearance_reflex": 0.01}])
+def test_control_reads_the_track_when_the_flower_is_out_of_view(settings):
+    from skygrip_agents.student import preprocess
+
+    torch.manual_seed(1)
+    policy = CNNPolicy(visibility=True)
+    agent = StudentAgent(policy=policy, settings=settings)
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd").reset(seed=3)
+    seen = torch.tensor([[0.2, 0.0, 0.05, -1.0, 0.0, 0.0]])
+    policy.perceive_seen = lambda *batch: (seen, torch.tensor([5.0]))
+    agent.act(obs)  # the first sighting starts the track
+    policy.perceive_seen = lambda *batch: (torch.full((1, 6), 3.0), torch.tensor([-5.0]))  # out of view
+    _, _, state = preprocess(obs)
+    with torch.no_grad():
+        tracked = policy.control(torch.as_tensor(state)[None], seen)[0].numpy()
+    np.testing.assert_allclose(agent.act(obs), tracked, atol=1e-6)  # the same pose: the track is `seen`

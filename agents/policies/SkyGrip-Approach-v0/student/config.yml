@@ -2,6 +2,7 @@ act_dim: 6
 algo: student
 batch_size: 128
 beta: 0.5
+clearance_reflex: 0.01
 control_batch_size: 512
 control_steps_per_round: 3000
 controller:
