@@ -44,6 +44,7 @@ Runs: ``train.py --algo student --env SkyGrip-Align-v0`` writes
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from pathlib import Path
@@ -247,6 +248,13 @@ class StudentAgent:
     it was, and control reads the track. Without a sighting yet, control reads the frame's
     own estimate. (The flower does not move; the vehicle's own pose is in the state.)
 
+    Two settings of the policy file change what it does, not its weights: ``hold_margin`` (m)
+    feeds control the target moved that far out along its normal (:func:`aim_short`), and
+    ``clearance_reflex`` (m) makes it climb, level, for :data:`REFLEX_STEPS` steps
+    (:func:`escape_action`) when its depth image shows something within that distance of the
+    end-effector plate, or closing on it within :data:`REFLEX_TIME_TO_CONTACT`
+    (:func:`plate_clearance`).
+
     Loaded from a file (evaluation), it sets torch to one thread in its process: the
     per-step cost is quoted on one core, and evaluate.py's workers each take a core.
     """
@@ -384,20 +392,25 @@ def plate_clearance(depth: np.ndarray, rank: int = 5) -> float:
     depth = np.asarray(depth, dtype=np.float32)
     if depth.ndim == 3:  # (H, W, 1), as the observation holds it
         depth = depth[..., 0]
-    height, width = depth.shape
-    k = spec.camera_intrinsics(width, height)
-    v, u = np.nonzero(depth > 0.0)
-    if v.size < rank:
+    ray_x, ray_y = _pixel_rays(*depth.shape)
+    valid = depth > 0.0
+    if int(np.count_nonzero(valid)) < rank:
         return math.inf
-    z = depth[v, u]
-    x = (u + 0.5 - k[0, 2]) / k[0, 0] * z
-    y = (v + 0.5 - k[1, 2]) / k[1, 1] * z
     half_y, half_z = spec.PLATE_HALF_SIZE[1], spec.PLATE_HALF_SIZE[2]  # the plate's lateral half sizes
-    dx = np.maximum(np.abs(x) - half_y, 0.0)
-    dy = np.maximum(np.abs(y) - half_z, 0.0)
-    dz = np.maximum(np.maximum(z - PLATE_DEPTH, PLATE_DEPTH - 2 * spec.PLATE_HALF_SIZE[0] - z), 0.0)
-    dist = np.sqrt(dx * dx + dy * dy + dz * dz)
-    return float(np.partition(dist, rank - 1)[rank - 1])
+    dx = np.maximum(ray_x * depth - half_y, 0.0)
+    dy = np.maximum(ray_y * depth - half_z, 0.0)
+    dz = np.maximum(np.maximum(depth - PLATE_DEPTH, PLATE_DEPTH - 2 * spec.PLATE_HALF_SIZE[0] - depth), 0.0)
+    dist = np.where(valid, dx * dx + dy * dy + dz * dz, np.inf).ravel()
+    return float(np.sqrt(np.partition(dist, rank - 1)[rank - 1]))
+
+
+@functools.lru_cache(maxsize=8)
+def _pixel_rays(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """|x| / z and |y| / z of each pixel's ray in the camera frame (pinhole, principal point centred)."""
+    k = spec.camera_intrinsics(width, height)
+    u, v = np.meshgrid(np.arange(width), np.arange(height))
+    return np.abs(u + 0.5 - k[0, 2]) / k[0, 0], np.abs(v + 0.5 - k[1, 2]) / k[1, 1]
+
 
 
 def in_view(obs, privileged: np.ndarray, standoff: float, margin: float = VIEW_MARGIN) -> bool:

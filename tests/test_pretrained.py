@@ -201,8 +201,8 @@ def test_shipped_student_flies_from_the_camera():
     failed = [r["seed"] for r in run.results if not r["success"]]
     assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:student failed on seeds {failed}"
     assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
-    # Approach (perception + the shipped BC policy, with the look-around): 90% and 6% contacts on the
-    # report seeds, 10 of these 10 when shipped.
+    # Approach (perception + the shipped BC policy, with the look-around and the clearance reflex):
+    # 84% and 3% contacts on the report seeds.
     run = evaluate("SkyGrip-Approach-v0", "pretrained:student", episodes=len(HOVER_SEEDS),
                    seed=HOVER_SEEDS[0], env_kwargs={"obs_mode": "rgbd"}, workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
