@@ -315,9 +315,7 @@ class ExpertAgent:
             face = target.position - self.settings.standoff * target.normal  # the flower's surface
             # Above the largest head (RECOVER's climb) the plane is no obstacle: MPPI may back off.
             if float(np.dot(p - face, target.normal)) > 0.0 and ee_above(target, p) <= _ABOVE_ANY_HEAD:
-                calm, strong = self.settings.barrier_wind
-                wind = self._guidance.wind_level
-                scale = 1.0 if strong <= calm else min(max((wind - calm) / (strong - calm), 0.0), 1.0)
+                scale = self._guidance.wind_fade
         if scale == 0.0:  # the same plan as a zero-weight barrier, without computing it in every rollout
             self._mppi.clear_barrier()
             return

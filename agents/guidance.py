@@ -145,10 +145,15 @@ class Guidance:
         s = self.settings
         offset = min(s.hold_backoff + s.gust_backoff * self._wind, max(s.max_backoff, s.hold_backoff))
         if s.unwind_backoff > 0.0:
-            calm, strong = s.barrier_wind
-            fade = 1.0 if strong <= calm else min(max((self._wind - calm) / (strong - calm), 0.0), 1.0)
-            offset += s.unwind_backoff * self._unwind * fade
+            offset += s.unwind_backoff * self._unwind * self.wind_fade
         return offset
+
+    @property
+    def wind_fade(self) -> float:
+        """0 in calm air to 1 in wind: :attr:`wind_level` across ``barrier_wind`` (calm, strong N),
+        the weight of MPPI's clearance barriers and of the unwind hold-out."""
+        calm, strong = self.settings.barrier_wind
+        return 1.0 if strong <= calm else min(max((self._wind - calm) / (strong - calm), 0.0), 1.0)
 
     def observe_unwind(self, normal: np.ndarray) -> float:
         """Take in the swing (m) the end-effector may make toward the flower facing ``normal``

@@ -28,8 +28,10 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_env import ConfigError, check_obs_frame, to_heading_frame
+from skygrip_env import ConfigError, check_obs_frame, state_layout, to_heading_frame
 from skygrip_env import fine_features as add_fine_features
+
+_STATE = state_layout("state")  # the state observation's fields
 
 __all__ = ["MLPPolicy", "TorchPolicyAgent", "fit", "load_policy", "policy_agent", "save_policy", "train_bc",
            "train_dagger"]
@@ -161,11 +163,8 @@ def policy_agent(path: Path | str):
 def aim_short(obs: np.ndarray, margin: float) -> np.ndarray:
     """A state observation whose target is moved ``margin`` (m) out along the flower's facing
     normal, toward the vehicle: the point a policy fed it is asked to hold."""
-    from skygrip_env import state_layout
-
-    layout = state_layout("state")
     moved = np.array(obs, dtype=np.float32, copy=True)
-    moved[layout.target_rel] += margin * moved[layout.target_normal]
+    moved[_STATE.target_rel] += margin * moved[_STATE.target_normal]
     return moved
 
 
@@ -228,9 +227,9 @@ class TorchPolicyAgent:
 
 def _settings(algo: str, env_id: str, obs_frame: str, hidden, extra: dict,
               fine_features: bool = False) -> dict[str, Any]:
-    from skygrip_env import ACTION_DIM, state_layout
+    from skygrip_env import ACTION_DIM
 
-    size = state_layout("state").size
+    size = _STATE.size
     if fine_features:
         size = add_fine_features(np.zeros(size, np.float32)).size
     return {"algo": algo, "env": env_id, "obs_mode": "state", "obs_frame": obs_frame, "obs_dim": size,

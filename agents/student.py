@@ -90,6 +90,8 @@ REFLEX_STEPS, REFLEX_CLIMB_RATE = 25, 1.0
 #: s, the clearance reflex also fires when the plate would reach what it sees within this time
 #: at the rate the clearance is closing (StudentAgent with ``clearance_reflex``).
 REFLEX_TIME_TO_CONTACT = 0.15
+#: m, the largest ``clearance_reflex`` a student may carry.
+MAX_CLEARANCE_REFLEX = 0.1
 _REFLEX_CLIMB_GAIN, _REFLEX_MAX_CLIMB_ACCEL = 10.0, 10.0  # 1/s, m/s^2
 _SCAN_LEVEL_GAIN = 8.0  # 1/s, body rate per radian between body z and the wanted thrust axis
 _SCAN_DRIFT_GAIN = 1.5  # 1/s, horizontal acceleration per m/s of drift
@@ -270,8 +272,9 @@ class StudentAgent:
         self.scan = self.track and bool(self.settings.get("scan", False))
         self.hold_margin = hold_margin_of(self.settings)
         self.clearance_reflex = float(self.settings.get("clearance_reflex", 0.0))
-        if not 0.0 <= self.clearance_reflex <= 0.1:
-            raise ConfigError(f"clearance_reflex={self.clearance_reflex} must be within [0, 0.1] m")
+        if not 0.0 <= self.clearance_reflex <= MAX_CLEARANCE_REFLEX:
+            raise ConfigError(f"clearance_reflex={self.clearance_reflex} must be within "
+                              f"[0, {MAX_CLEARANCE_REFLEX}] m")
         self._torch = torch
         self.reset()
 
@@ -410,7 +413,6 @@ def _pixel_rays(height: int, width: int) -> tuple[np.ndarray, np.ndarray]:
     k = spec.camera_intrinsics(width, height)
     u, v = np.meshgrid(np.arange(width), np.arange(height))
     return np.abs(u + 0.5 - k[0, 2]) / k[0, 0], np.abs(v + 0.5 - k[1, 2]) / k[1, 1]
-
 
 
 def in_view(obs, privileged: np.ndarray, standoff: float, margin: float = VIEW_MARGIN) -> bool:

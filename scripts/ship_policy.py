@@ -28,6 +28,7 @@ import yaml
 from skygrip_agents import cli
 from skygrip_agents.imitation import MAX_HOLD_MARGIN
 from skygrip_agents.pretrained import POLICIES
+from skygrip_agents.student import MAX_CLEARANCE_REFLEX
 from skygrip_agents.training import algo_class
 from skygrip_env import ConfigError
 
@@ -65,8 +66,9 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     if clearance_reflex is not None:
         if algo != "student":
             raise ConfigError(f"--clearance-reflex applies to camera-only student runs; {run} is {algo}")
-        if not 0.0 <= clearance_reflex <= 0.1:
-            raise ConfigError(f"--clearance-reflex={clearance_reflex} must be within [0, 0.1] m")
+        if not 0.0 <= clearance_reflex <= MAX_CLEARANCE_REFLEX:
+            raise ConfigError(f"--clearance-reflex={clearance_reflex} must be within "
+                              f"[0, {MAX_CLEARANCE_REFLEX}] m")
     if hold_margin is not None:
         if not has_pt:
             raise ConfigError("--hold-margin applies to BC / DAgger / student runs (policy.pt); "
