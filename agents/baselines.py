@@ -15,6 +15,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from skygrip_agents.hold_margin import aim_short, hold_margin_of
 from skygrip_env import ConfigError, check_choice, check_obs_frame, fine_features, heading_frame_obs
 
 __all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "AGENT_NAMES",
@@ -56,7 +57,9 @@ class SB3Agent:
     If the ``config.yml`` beside the model (train.py's) says ``obs_frame: heading``,
     observations go through :func:`skygrip_env.heading_frame_obs` first, and with
     ``fine_features: true`` then through :func:`skygrip_env.fine_features`, as they
-    did in training (the env itself stays the default one).
+    did in training (the env itself stays the default one). A ``hold_margin`` (m) in it
+    moves the target fed to the model that far out along the flower's normal
+    (:mod:`skygrip_agents.hold_margin`; state observations only).
 
     ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
     folder's ``args.yml`` (written by train.py), else PPO is assumed. The statistics
@@ -89,7 +92,7 @@ class SB3Agent:
             raise ConfigError(f"agent sb3:{spec}: cannot load {path} as a {algo.upper()} model: "
                               f"{type(exc).__name__}: {exc}") from exc
         self.algo = algo.lower()
-        self.obs_frame, self.fine_features = _obs_transforms_of(Path(path))
+        self.obs_frame, self.fine_features, self.hold_margin = _obs_transforms_of(Path(path))
         self._normalize = None
         if stats is True:
             name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
@@ -122,6 +125,10 @@ class SB3Agent:
         pass
 
     def act(self, obs) -> np.ndarray:
+        if self.hold_margin:
+            if isinstance(obs, dict):
+                raise ConfigError("a hold_margin applies to state observations (obs_mode='state')")
+            obs = aim_short(obs, self.hold_margin)
         if self.obs_frame == "heading":
             obs = heading_frame_obs(obs, _obs_mode_of(obs))
         if self.fine_features:
@@ -132,12 +139,12 @@ class SB3Agent:
         return action
 
 
-def _obs_transforms_of(model_path: Path) -> tuple[str, bool]:
-    """``(obs_frame, fine_features)`` of the run whose model is ``model_path`` (its
-    ``config.yml``), else ``("world", False)``."""
+def _obs_transforms_of(model_path: Path) -> tuple[str, bool, float]:
+    """``(obs_frame, fine_features, hold_margin)`` of the run whose model is ``model_path`` (its
+    ``config.yml``), else ``("world", False, 0.0)``."""
     config = model_path.with_name("config.yml")
     if not config.is_file():
-        return "world", False
+        return "world", False, 0.0
     import yaml
 
     try:
@@ -145,7 +152,12 @@ def _obs_transforms_of(model_path: Path) -> tuple[str, bool]:
     except yaml.YAMLError as exc:
         raise ConfigError(f"cannot read {config}: {exc}") from exc
     params = params if isinstance(params, dict) else {}
-    return check_obs_frame(str(params.get("obs_frame", "world"))), bool(params.get("fine_features", False))
+    try:
+        margin = hold_margin_of(params)
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from exc
+    return (check_obs_frame(str(params.get("obs_frame", "world"))), bool(params.get("fine_features", False)),
+            margin)
 
 
 def _obs_mode_of(obs) -> str:

@@ -28,6 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
+from skygrip_agents.hold_margin import MAX_HOLD_MARGIN, aim_short, hold_margin_of  # noqa: F401  (re-exported)
 from skygrip_env import ConfigError, check_obs_frame, state_layout, to_heading_frame
 from skygrip_env import fine_features as add_fine_features
 
@@ -158,27 +159,6 @@ def policy_agent(path: Path | str):
         _torch().set_num_threads(1)  # as StudentAgent(path) does: one core per evaluation worker
         return StudentAgent(policy=policy, settings=settings)
     return TorchPolicyAgent(path, loaded=(policy, settings))
-
-
-def aim_short(obs: np.ndarray, margin: float) -> np.ndarray:
-    """A state observation whose target is moved ``margin`` (m) out along the flower's facing
-    normal, toward the vehicle: the point a policy fed it is asked to hold."""
-    moved = np.array(obs, dtype=np.float32, copy=True)
-    moved[_STATE.target_rel] += margin * moved[_STATE.target_normal]
-    return moved
-
-
-#: m, the largest ``hold_margin`` a policy may carry (the success ball's radius is 5 cm).
-MAX_HOLD_MARGIN = 0.05
-
-
-def hold_margin_of(settings: dict) -> float:
-    """A policy's ``hold_margin`` (m, 0 if unset): how far out along the flower's facing normal
-    the agent moves the target it feeds the network, so the policy holds that much clear."""
-    margin = float(settings.get("hold_margin", 0.0))
-    if not 0.0 <= margin <= MAX_HOLD_MARGIN:
-        raise ConfigError(f"hold_margin={margin} must be within [0, {MAX_HOLD_MARGIN}] m")
-    return margin
 
 
 def set_hold_margin(src: Path, dst: Path, margin: float) -> None:

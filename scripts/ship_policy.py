@@ -9,9 +9,10 @@ it holds, ~1.8 MB for the PPO recipes) and its ``vecnormalize.pkl`` into
 made the run) and, with ``--result``, the evaluate.py summary as ``result.json``.
 ``--rl`` makes it the env's ``pretrained:rl`` in ``agents/policies/index.yml``.
 A BC / DAgger / student run (``policy.pt``) ships its ``policy.pt`` with the same records;
-``--hold-margin M`` (m, 0-0.05) sets the shipped copy's ``hold_margin``: the agent moves the
-target it feeds the network ``M`` out along the flower's facing normal, so it holds that much
-clear of the flower (the weights are the run's; ``command.txt`` records this command too);
+``--hold-margin M`` (m, 0-0.05) sets the shipped copy's ``hold_margin`` (in ``policy.pt``, and
+in ``config.yml``, where an SB3 agent reads it; state-observation runs, not HER's): the agent
+moves the target it feeds the network ``M`` out along the flower's facing normal, so it holds
+that much clear of the flower (the weights are the run's; ``command.txt`` records this command too);
 ``--clearance-reflex M`` (m, 0-0.1) sets a camera-only student's ``clearance_reflex``: it climbs,
 level, when its depth image shows something within ``M`` of the end-effector plate or closing
 on it within 0.15 s (``skygrip_agents.student.StudentAgent``).
@@ -70,9 +71,8 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
             raise ConfigError(f"--clearance-reflex={clearance_reflex} must be within "
                               f"[0, {MAX_CLEARANCE_REFLEX}] m")
     if hold_margin is not None:
-        if not has_pt:
-            raise ConfigError("--hold-margin applies to BC / DAgger / student runs (policy.pt); "
-                              f"{run} holds an SB3 model")
+        if not has_pt and args.get("her"):
+            raise ConfigError(f"--hold-margin applies to state observations; {run} is a HER (goal) run")
         if not 0.0 <= hold_margin <= MAX_HOLD_MARGIN:
             raise ConfigError(f"--hold-margin={hold_margin} must be within [0, {MAX_HOLD_MARGIN}] m")
     # settings of the shipped policy.pt beyond the run's (its weights stay the run's)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib.util
+import shutil
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -52,8 +53,59 @@ def test_hold_margin_ships_the_runs_weights_with_the_margin(tmp_path, monkeypatc
         ship_policy.ship(run, rl=False, result=None, hold_margin=0.5)
     with pytest.raises(ConfigError, match="--clearance-reflex applies to camera-only student runs"):
         ship_policy.ship(run, rl=False, result=None, clearance_reflex=0.01)
-    sb3 = tmp_path / "sb3"
-    sb3.mkdir()
-    (sb3 / "args.yml").write_text(yaml.safe_dump({"algo": "ppo", "env": "SkyGrip-Hover-v0", "seed": 0}))
-    with pytest.raises(ConfigError, match="applies to BC / DAgger / student runs"):
-        ship_policy.ship(sb3, rl=False, result=None, hold_margin=0.02)
+    her = tmp_path / "her"
+    her.mkdir()
+    (her / "args.yml").write_text(yaml.safe_dump({"algo": "sac", "env": "SkyGrip-Hover-v0", "seed": 0,
+                                                  "her": True}))
+    with pytest.raises(ConfigError, match="applies to state observations; .* is a HER"):
+        ship_policy.ship(her, rl=False, result=None, hold_margin=0.02)
+
+
+def test_hold_margin_ships_with_an_sb3_run_and_moves_the_target_it_sees(tmp_path, monkeypatch):
+    """An SB3 run shipped with --hold-margin: the model is the run's, config.yml carries the
+    margin, and the agent acts as the plain one does on the observation moved out along the normal."""
+    import gymnasium as gym
+    import numpy as np
+    import yaml
+
+    from skygrip_agents.baselines import SB3Agent
+    from skygrip_agents.hold_margin import aim_short
+    from skygrip_agents.pretrained import policy_dir
+
+    monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")
+    shipped = policy_dir("SkyGrip-Approach-v0", "ppo")
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copyfile(shipped / "model.zip", run / "best_model.zip")
+    for name in ("config.yml", "args.yml", "vecnormalize.pkl"):
+        shutil.copyfile(shipped / name, run / name)
+    out = ship_policy.ship(run, rl=False, result=None, hold_margin=0.02)
+    assert (out / "model.zip").read_bytes() == (run / "best_model.zip").read_bytes()
+    assert yaml.safe_load((out / "config.yml").read_text())["hold_margin"] == 0.02
+    last = (out / "command.txt").read_text().splitlines()[-1]
+    assert last == "python scripts/ship_policy.py RUN --hold-margin 0.02"
+    held = SB3Agent(str(out / "model.zip"), stats=out / "vecnormalize.pkl")  # as pretrained: loads it
+    plain = SB3Agent(str(run / "best_model.zip"))
+    assert held.hold_margin == 0.02 and plain.hold_margin == 0.0
+    env = gym.make("SkyGrip-Approach-v0")
+    obs, _ = env.reset(seed=3)
+    env.close()
+    np.testing.assert_array_equal(held.act(obs), plain.act(aim_short(obs, 0.02)))
+    assert not np.array_equal(held.act(obs), plain.act(obs))
+
+
+def test_sb3_agent_refuses_a_bad_hold_margin_in_its_config(tmp_path):
+    import pytest
+    import yaml
+
+    from skygrip_agents.baselines import SB3Agent
+    from skygrip_agents.pretrained import policy_dir
+    from skygrip_env import ConfigError
+
+    shipped = policy_dir("SkyGrip-Hover-v0", "ppo")
+    for name in ("model.zip", "args.yml", "vecnormalize.pkl"):
+        shutil.copyfile(shipped / name, tmp_path / name)
+    config = yaml.safe_load((shipped / "config.yml").read_text())
+    (tmp_path / "config.yml").write_text(yaml.safe_dump({**config, "hold_margin": 0.3}))
+    with pytest.raises(ConfigError, match=r"config.yml: hold_margin=0.3 must be within \[0, 0.05\] m"):
+        SB3Agent(str(tmp_path / "model.zip"))
