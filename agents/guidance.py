@@ -103,6 +103,8 @@ class Guidance:
     def __init__(self, settings: ExpertSettings, control_dt: float) -> None:
         self.settings = settings
         self.control_dt = float(control_dt)
+        tau = settings.wind_prior_time
+        self._prior_keep = math.exp(-self.control_dt / tau) if tau > 0.0 else 0.0
         self.reset()
 
     def reset(self) -> None:
@@ -110,6 +112,7 @@ class Guidance:
         self._search_yaw: float | None = None  # rad, the scan's heading in SEARCH
         self._ref: np.ndarray | None = None  # m, world
         self._wind = 0.0  # N, low-passed magnitude of the disturbance estimate
+        self._prior = self.settings.wind_prior  # N, the start's assumed wind, decaying (wind_prior_time)
         self._force = np.zeros(3)  # N, world: the latest disturbance estimate
         self._unwind = 0.0  # m, low-passed swing of the lean a gust away from the flower takes
         self._slow_force = np.zeros(3)  # N, world: the disturbance estimate's slow mean
@@ -128,6 +131,7 @@ class Guidance:
     def observe_disturbance(self, force: np.ndarray) -> None:
         """Take in the disturbance observer's estimate (N, world) for the wind-dependent standoff."""
         self._force = np.asarray(force, dtype=float).copy()
+        self._prior *= self._prior_keep
         magnitude = float(np.linalg.norm(force))
         gain = _WIND_ATTACK if magnitude > self._wind else _WIND_DECAY
         self._wind += gain * (magnitude - self._wind)
@@ -153,7 +157,8 @@ class Guidance:
         """0 in calm air to 1 in wind: :attr:`wind_level` across ``barrier_wind`` (calm, strong N),
         the weight of MPPI's clearance barriers and of the unwind hold-out."""
         calm, strong = self.settings.barrier_wind
-        return 1.0 if strong <= calm else min(max((self._wind - calm) / (strong - calm), 0.0), 1.0)
+        level = max(self._wind, self._prior)
+        return 1.0 if strong <= calm else min(max((level - calm) / (strong - calm), 0.0), 1.0)
 
     def observe_unwind(self, normal: np.ndarray) -> float:
         """Take in the swing (m) the end-effector may make toward the flower facing ``normal``

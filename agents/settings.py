@@ -96,6 +96,14 @@ class ExpertSettings:
     # 4000-4199 Approach in that wind 1 -> 0 (98.5% either way), Align in wind 3 + 1 m/s 0 -> 0
     # (98.5% -> 98.0%). 1.5: the same contacts, success down 2-3.5 points.
     unwind_backoff: float = 1.0
+    # N: the wind level the barriers' fade (Guidance.wind_fade) assumes at an episode's start,
+    # before the disturbance observer has seen anything; it decays with time constant
+    # wind_prior_time (s): full for ~0.1 s, off by ~0.3 s in calm air. 0: calm until shown wind.
+    # Development seeds 4000-4299 (Align, wind 2 + 1.5 m/s): 1 contact -> 0 (91.3% -> 92.0%);
+    # default Align 3000-3099 100%, 0.94 cm median (0.95 without). A slow prior (0.7 N decaying
+    # as the wind level, ~2 s) also saved the contact, but held Align's default 2.48 cm out.
+    wind_prior: float = 1.0
+    wind_prior_time: float = 0.3
     # Largest command delay (agent steps) the expert estimates and predicts over
     # (skygrip_agents.delay); 0: assume none.
     max_delay: int = 6
@@ -132,6 +140,8 @@ class ExpertSettings:
         check_range("gust_backoff", self.gust_backoff, 0.0, 1.0)
         check_range("max_backoff", self.max_backoff, 0.0, 0.04)
         check_range("unwind_backoff", self.unwind_backoff, 0.0, 5.0)
+        check_range("wind_prior", self.wind_prior, 0.0, 20.0)
+        check_range("wind_prior_time", self.wind_prior_time, 0.0, 10.0)
         check_int("max_delay", self.max_delay, 0, 20)
         check_choice("perception", self.perception, DETECTOR_KINDS)
 

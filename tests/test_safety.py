@@ -15,7 +15,7 @@ from skygrip_agents.guidance import Guidance, Target
 from skygrip_agents.mppi import MPPI, MPPICost, MPPISettings
 from skygrip_agents.quad_model import QuadModel
 from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import quat_to_mat, yaw_of_quat
+from skygrip_env import ConfigError, quat_to_mat, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
 EE = spec.arm_forward_kinematics(np.zeros(2))  # body frame, arm straight
@@ -108,7 +108,7 @@ def test_approach_walks_its_last_leg_slowly_until_facing_the_flower():
 
 
 def test_wind_level_rises_fast_and_decays_slowly():
-    g = Guidance(ExpertSettings(), 0.02)
+    g = Guidance(ExpertSettings(wind_prior=0.0), 0.02)
     for _ in range(10):
         g.observe_disturbance(np.array([1.0, 0.0, 0.0]))
     assert g.wind_level > 0.95  # 10 steps (0.2 s) of a 1 N push
@@ -117,6 +117,39 @@ def test_wind_level_rises_fast_and_decays_slowly():
     assert g.wind_level > 0.85  # 0.2 s of calm barely lowers it
     g.reset()
     assert g.wind_level == 0.0
+
+
+def test_an_episode_starts_with_the_barriers_on_until_the_observer_has_seen_the_air():
+    """The wind prior: before the disturbance observer has had time to see the air, the barriers'
+    fade assumes ``wind_prior`` (full weight), decaying with ``wind_prior_time``; the wind level
+    itself stays what the observer saw."""
+    settings = ExpertSettings()
+    assert settings.wind_prior > settings.barrier_wind[1] and settings.wind_prior_time == 0.3
+    g = Guidance(settings, 0.02)
+    assert g.wind_fade == 1.0 and g.wind_level == 0.0
+
+    def observe(force: float, seconds: float) -> None:
+        for _ in range(round(seconds / 0.02)):
+            g.observe_disturbance(np.array([force, 0.0, 0.0]))
+
+    observe(0.0, 0.1)  # prior 1 N * exp(-0.1 / 0.3) = 0.72 N: still full
+    assert g.wind_fade == 1.0 and g.wind_level == 0.0
+    observe(0.0, 0.4)  # 0.5 s of calm: the prior is below the calm level
+    assert g.wind_fade == 0.0
+    g.reset()  # every episode starts so; wind the observer sees keeps the barriers on
+    observe(1.0, 1.0)
+    assert g.wind_fade == 1.0
+    assert Guidance(ExpertSettings(wind_prior=0.0), 0.02).wind_fade == 0.0
+    with pytest.raises(ConfigError, match="wind_prior"):
+        ExpertSettings(wind_prior=-1.0)
+
+
+def test_the_wind_prior_saves_the_start_in_a_gust_before_the_observer_has_seen_it():
+    """Development seed 4131, wind 2 m/s + gusts 1.5 m/s: the plate starts 5.6 cm from the
+    flower; without the prior the barriers were still off at 0.42 s (the estimate 0.35 N, the
+    air 1.5-2.8 m/s toward the flower), the plate closed to 1.5 cm by 0.52 s and touched at 0.58 s."""
+    assert _contacts(settings_for_env("SkyGrip-Align-v0", wind_prior=0.0), [4131]) == 1
+    assert _contacts(settings_for_env("SkyGrip-Align-v0"), [4131]) == 0
 
 
 def _contacts(settings: ExpertSettings, seeds) -> int:
