@@ -94,6 +94,8 @@ PARAMETERS: tuple[Parameter, ...] = (
        _range(0.0, 10.0)),
     _P("approach_reward", 0.0, "0-10", "weight of the dense reward's long-range approach term (0: off)",
        _range(0.0, 10.0)),
+    _P("closing_reward", 0.0, "0-100", "weight of the dense reward's closing-speed barrier (0: off)",
+       _range(0.0, 100.0)),
     _P("terminate_on_success", True, "bool", "end the episode when the hold completes", check_bool),
     _P("wind_speed", None, "0-5 m/s", "mean wind, random horizontal heading", _range(0.0, 5.0)),
     _P("gust_std", None, "0-3 m/s", "Ornstein-Uhlenbeck gust std", _range(0.0, 3.0)),

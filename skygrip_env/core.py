@@ -61,6 +61,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         clearance_reward: float = 0.0,
         facing_reward: float = 0.0,
         approach_reward: float = 0.0,
+        closing_reward: float = 0.0,
         wind_speed: float | None = None,
         gust_std: float | None = None,
         gust_time_constant: float = 1.0,
@@ -95,6 +96,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self.clearance_reward = float(clearance_reward)
         self.facing_reward = float(facing_reward)
         self.approach_reward = float(approach_reward)
+        self.closing_reward = float(closing_reward)
         self.state_noise_std = float(state_noise_std)
         self.depth_noise_std = float(args["depth_noise_std"])
         self.depth_missing_prob = float(args["depth_missing_prob"])
@@ -371,18 +373,28 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             terms = {
                 **rewards.goal_terms(error, self.approach_reward),
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
-                                      self._clearance_term(), self._facing_term()),
+                                      self._clearance_term(), self._facing_term(), self._closing_term()),
             }
         terms = {k: float(v) for k, v in terms.items()}
         return float(sum(terms.values())), terms
+
+    def _plate_clearance(self) -> float:
+        """The clearance (m) of the plate's nearest corner to the nearest flower head."""
+        d = self.data
+        return plate_clearance(d.site_xpos[self._ee_site], d.site_xmat[self._ee_site], self._head_fronts)
 
     def _clearance_term(self) -> float:
         """``reward_clearance``: the barrier on the plate's clearance (0 without the weight)."""
         if self.clearance_reward == 0.0:
             return 0.0
-        d = self.data
-        clearance = plate_clearance(d.site_xpos[self._ee_site], d.site_xmat[self._ee_site], self._head_fronts)
-        return rewards.clearance_penalty(clearance, self.clearance_reward)
+        return rewards.clearance_penalty(self._plate_clearance(), self.clearance_reward)
+
+    def _closing_term(self) -> float:
+        """``reward_closing``: the barrier on the speed toward the target flower (0 without the weight)."""
+        if self.closing_reward == 0.0:
+            return 0.0
+        speed = -float(np.dot(self.data.qvel[0:3], self._target_normal))
+        return rewards.closing_penalty(speed, self._plate_clearance(), self.closing_reward)
 
     def _facing_term(self) -> float:
         """``reward_facing``: the plate's normal against the flower's (0 without the weight)."""

@@ -80,7 +80,8 @@ class PollinateEnv(SkyGripEnv):
     of a perfect hold, so a flower done stays worth as much as holding it, and the
     sooner it is done the more it pays: this is the time term), ``reward_pollination``
     (+5 on the step a flower is pollinated), ``reward_action_rate``, ``reward_tilt``,
-    ``reward_clearance``, ``reward_facing``, ``reward_failure`` (-10 on contact, crash, leaving the room) and
+    ``reward_clearance``, ``reward_facing``, ``reward_closing``, ``reward_failure`` (-10 on contact,
+    crash, leaving the room) and
     ``reward_success`` (once, when the last flower is done: with
     ``terminate_on_success``, 2.0 * (num_flowers + 1) per step left, at least 5;
     else +5). Every goal term is positive, so ending early never pays.
@@ -310,7 +311,7 @@ class PollinateEnv(SkyGripEnv):
                 "reward_progress": rewards.max_goal_reward(self.approach_reward) * done,
                 "reward_pollination": rewards.success_bonus(None) * self._just_done,
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
-                                      self._clearance_term(), self._facing_term()),
+                                      self._clearance_term(), self._facing_term(), self._closing_term()),
             }
         terms = {k: float(v) for k, v in terms.items()}
         return float(sum(terms.values())), terms

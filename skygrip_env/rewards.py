@@ -15,6 +15,11 @@ Dense reward (per agent step)::
     reward_facing       -w * (1 - cos a)                  a = angle between the plate's normal
                         and the direction into the flower (-target_normal); w = the
                         env's ``facing_reward`` (default 0: off)
+    reward_closing      -w * max(0, s - 3/s * max(0, c - 0.01 m))^2   s = the vehicle's speed
+                        toward the flower (m/s, along -target_normal), c = the plate's
+                        clearance as above: closing faster than the clearance left allows
+                        (the expert's approach barrier); w = the env's ``closing_reward``
+                        (default 0: off)
     reward_failure      -10 on crash, flower contact, leaving the room, non-finite physics
     reward_success      once, when the hold completes: +5, or, when that ends the
                         episode, the goal reward of a perfect hold for the steps left
@@ -49,12 +54,17 @@ _W_TILT = 0.1  # per (1 - cos tilt)
 # policies came with the plate's centre 1.5-3.7 cm from the head (a tilted plate's corner
 # first). Tried with PPO on Approach at weight 2, it made learning worse (README).
 CLEARANCE_MARGIN = 0.025  # m
+# The closing barrier: the speed toward the flower a learner may keep is 3/s times the plate's
+# clearance beyond 1 cm (the expert's approach barrier). PPO's contacts on Approach were arrivals:
+# the plate at 0.3-0.4 m/s toward the flower 10 cm out, through the target into the petals (README).
+CLOSING_RATE = 3.0  # 1/s
+CLOSING_MARGIN = 0.01  # m
 _FAILURE_PENALTY = 10.0
 _SUCCESS_BONUS = 5.0
 
 #: The terms that do not depend on the goal (``compute_reward`` reads them from info).
-OTHER_TERMS = ("reward_action_rate", "reward_tilt", "reward_clearance", "reward_facing", "reward_failure",
-               "reward_success")
+OTHER_TERMS = ("reward_action_rate", "reward_tilt", "reward_clearance", "reward_facing", "reward_closing",
+               "reward_failure", "reward_success")
 
 
 def goal_error(achieved_goal, desired_goal) -> np.ndarray:
@@ -109,15 +119,26 @@ def facing_penalty(plate_normal: np.ndarray, target_normal: np.ndarray, weight: 
     return -weight * (1.0 - cos)
 
 
+def closing_penalty(speed: float, clearance: float, weight: float) -> float:
+    """``reward_closing`` for the speed ``speed`` (m/s) toward the flower at the plate's clearance
+    ``clearance`` (m): ``-weight`` times the square of the speed beyond what the clearance allows."""
+    if weight == 0.0:
+        return 0.0
+    excess = max(0.0, speed - CLOSING_RATE * max(0.0, clearance - CLOSING_MARGIN))
+    return -weight * excess * excess
+
+
 def other_terms(action: np.ndarray, prev_action: np.ndarray, tilt: float, failed: bool,
-                success_reward: float, clearance: float = 0.0, facing: float = 0.0) -> dict[str, float]:
-    """The goal-independent dense terms, keyed as :data:`OTHER_TERMS` (``clearance``, ``facing``:
-    the already weighted ``reward_clearance`` and ``reward_facing``)."""
+                success_reward: float, clearance: float = 0.0, facing: float = 0.0,
+                closing: float = 0.0) -> dict[str, float]:
+    """The goal-independent dense terms, keyed as :data:`OTHER_TERMS` (``clearance``, ``facing``,
+    ``closing``: the already weighted ``reward_clearance``, ``reward_facing`` and ``reward_closing``)."""
     return {
         "reward_action_rate": -_W_ACTION_RATE * float(np.sum((action - prev_action) ** 2)),
         "reward_tilt": -_W_TILT * tilt,
         "reward_clearance": clearance,
         "reward_facing": facing,
+        "reward_closing": closing,
         "reward_failure": -_FAILURE_PENALTY if failed else 0.0,
         "reward_success": success_reward,
     }

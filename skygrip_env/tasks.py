@@ -118,7 +118,8 @@ _COMMON_DOC = """
     c = the clearance of the end-effector plate's nearest corner to a flower head,
     w = ``clearance_reward``, 0 by default), ``reward_facing`` (-w (1 - cos a), a = the angle
     between the plate's normal and the direction into the flower, w = ``facing_reward``, 0 by
-    default), ``reward_failure`` (-10 on crash,
+    default), ``reward_closing`` (-w max(0, s - 3/s max(0, c - 0.01 m))^2, s = the vehicle's
+    speed toward the flower, w = ``closing_reward``, 0 by default), ``reward_failure`` (-10 on crash,
     flower contact, leaving the room or non-finite physics) and ``reward_success``
     (once, when the hold completes: +5, or, when that ends the episode, 2.0 (+ ``approach_reward``) per
     step left before the registered ``max_episode_steps``, at least 5). The goal terms are

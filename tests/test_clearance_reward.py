@@ -1,4 +1,5 @@
-"""The dense reward's clearance barrier (``clearance_reward``): plate geometry, formula, default off."""
+"""The dense reward's clearance and closing barriers (``clearance_reward``, ``closing_reward``):
+plate geometry, formulas, default off."""
 
 import math
 
@@ -7,7 +8,13 @@ import pytest
 
 from skygrip_env import ConfigError, facing_yaw, standoff_uav_pos, yaw_quat
 from skygrip_env.geometry import plate_clearance
-from skygrip_env.rewards import CLEARANCE_MARGIN, clearance_penalty
+from skygrip_env.rewards import (
+    CLEARANCE_MARGIN,
+    CLOSING_MARGIN,
+    CLOSING_RATE,
+    clearance_penalty,
+    closing_penalty,
+)
 
 # One head 10 cm ahead of the origin along +x, facing back toward it.
 HEAD = [((0.10, 0.0, 0.0), (-1.0, 0.0, 0.0), 0.06)]
@@ -73,3 +80,47 @@ def test_the_barrier_is_off_by_default(make_env, place_vehicle, hover_action):
 def test_clearance_reward_is_validated(make_env, bad):
     with pytest.raises(ConfigError, match="clearance_reward"):
         make_env("SkyGrip-Align-v0", clearance_reward=bad)
+
+
+# ---------------------------------------------------------------- closing_reward
+def test_the_closing_penalty_allows_three_times_the_clearance_beyond_a_centimetre():
+    assert closing_penalty(0.24, 0.09, 10.0) == 0.0  # 3/s * 8 cm = 0.24 m/s allowed
+    assert closing_penalty(0.34, 0.09, 10.0) == pytest.approx(-10.0 * 0.1 ** 2)
+    assert closing_penalty(0.2, 0.005, 10.0) == pytest.approx(-10.0 * 0.2 ** 2)  # within 1 cm: no speed
+    assert closing_penalty(-1.0, 0.0, 10.0) == 0.0  # backing off
+    assert closing_penalty(5.0, 0.0, 0.0) == 0.0
+    assert (CLOSING_RATE, CLOSING_MARGIN) == (3.0, 0.01)
+
+
+def _align_env_closing(make_env, place_vehicle, hover_action, clearance, speed, **kwargs):
+    """Align, calm air, the plate ``clearance`` m in front of the flower, moving ``speed`` m/s
+    toward it (negative: away); one step."""
+    env = make_env("SkyGrip-Align-v0", wind_speed=0.0, gust_std=0.0, **kwargs)
+    _, info = env.reset(seed=0)
+    normal, target = info["target_normal"], info["target_pos"]
+    yaw = facing_yaw(normal)
+    ee = target - (env.unwrapped.standoff - clearance) * normal
+    place_vehicle(env, standoff_uav_pos(ee, yaw), yaw_quat(yaw), vel=-speed * normal)
+    _, _, _, _, info = env.step(hover_action)
+    return info
+
+
+def test_reward_closing_penalizes_an_arrival_too_fast_for_the_clearance_left(make_env, place_vehicle,
+                                                                              hover_action):
+    # 0.5 m/s toward the flower 10 cm out (PPO's arrivals on Approach): penalized as the formula says.
+    info = _align_env_closing(make_env, place_vehicle, hover_action, 0.10, 0.5, closing_reward=10.0)
+    expected = closing_penalty(0.5, info["ee_clearance"], 10.0)
+    assert expected < -0.3
+    assert info["reward_closing"] == pytest.approx(expected, rel=0.15)
+    for clearance, speed in ((0.10, 0.1), (0.10, -0.5), (0.03, 0.0)):  # slow, backing off, holding
+        info = _align_env_closing(make_env, place_vehicle, hover_action, clearance, speed,
+                                  closing_reward=10.0)
+        assert info["reward_closing"] == 0.0
+    info = _align_env_closing(make_env, place_vehicle, hover_action, 0.10, 0.5)  # off by default
+    assert info["reward_closing"] == 0.0
+
+
+@pytest.mark.parametrize("bad", [-1.0, 101.0, "fast"])
+def test_closing_reward_is_validated(make_env, bad):
+    with pytest.raises(ConfigError, match="closing_reward"):
+        make_env("SkyGrip-Align-v0", closing_reward=bad)

@@ -23,7 +23,8 @@ ENV_OBS = [(env_id, mode) for env_id in ENV_IDS for mode in supported_obs_modes(
 INFO_KEYS = ("is_success", "ee_error", "ee_pos", "target_pos", "uav_pos", "uav_quat",
              "flower_contact", "termination_reason")
 DENSE_TERMS = {"reward_distance", "reward_precision", "reward_fine", "reward_approach", "reward_action_rate",
-               "reward_tilt", "reward_clearance", "reward_facing", "reward_failure", "reward_success"}
+               "reward_tilt", "reward_clearance", "reward_facing", "reward_closing", "reward_failure",
+               "reward_success"}
 # stable-baselines3 takes every 3-D Box for an image; metric float32 depth is not one, by design.
 SB3_DEPTH_WARNINGS = ("observation depth is an image but its `dtype` is (float32)",
                       "observation space depth is an image but the upper and lower bounds")
