@@ -204,11 +204,15 @@ def test_barrier_holds_the_heading():
 def test_expert_keeps_facing_the_flower_in_gusts():
     """Development seeds 3005 and 3018, wind 2 m/s + gusts 1.5 m/s: without the barrier's heading
     weight the expert turned 60-85 deg away under the barriers, and its arm, reaching in the
-    body's y-z plane, then reached sideways into the flower."""
+    body's y-z plane, then reached sideways into the flower. Compared without the wind prior
+    (whose full barriers at the start change these seeds' first steps: without the weight the
+    heading then stays within 38 deg), and held with the defaults too."""
     preset = settings_for_env("SkyGrip-Align-v0").mppi.cost
-    for barrier_yaw, worst_allowed in ((preset.barrier_yaw, 45.0), (0.0, None)):
+    cases = ((preset.barrier_yaw, None, 45.0), (preset.barrier_yaw, 0.0, 45.0), (0.0, 0.0, None))
+    for barrier_yaw, wind_prior, worst_allowed in cases:
         cost = dataclasses.replace(preset, barrier_yaw=barrier_yaw)
-        settings = settings_for_env("SkyGrip-Align-v0", mppi=MPPISettings(cost=cost))
+        prior = {} if wind_prior is None else {"wind_prior": wind_prior}
+        settings = settings_for_env("SkyGrip-Align-v0", mppi=MPPISettings(cost=cost), **prior)
         env = gym.make("SkyGrip-Align-v0", wind_speed=2.0, gust_std=1.5)
         agent = ExpertAgent(settings, "state", "rates", env.unwrapped.control_dt)
         worst = 0.0
