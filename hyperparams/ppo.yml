@@ -39,4 +39,7 @@ SkyGrip-Approach-v0:
   # Without facing_reward, PPO held with the body and plate turned 10-75 deg from the flower
   # (the expert: within 6 deg), which brings a plate corner into it. Without approach_reward
   # (the distance term is flat beyond ~1 m) one seed in three hovered 1.4-1.9 m out for 1.5M steps.
-  env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0}
+  # closing_reward: PPO's contacts were arrivals, through the target into the petals at 0.3-0.4
+  # m/s; with the closing barrier 3 seeds 95.7 +- 3.2% success, 2.3% contacts (without it, the
+  # same session: 85.0 +- 9.6%, 12.0%), but holding looser (2.71 cm median against 1.58 cm).
+  env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0, closing_reward: 20.0}

@@ -162,7 +162,8 @@ def test_tqc_without_sb3_contrib_is_a_clear_error(tmp_path, monkeypatch):
                          [(HOVER, 9), ("SkyGrip-Align-v0", 9), ("SkyGrip-Approach-v0", 9)])
 def test_shipped_rl_policy_succeeds(env_id, needed):
     """The shipped ``pretrained:rl`` holds the target on >= ``needed`` of 10 seeds (2000..2009), no
-    contact (Approach's policy: 96% on the report seeds, 10 of these 10 when shipped)."""
+    contact (Approach's policy, trained with closing_reward: 97% and no contact on the report seeds,
+    10 of these 10 when shipped)."""
     shipped = pretrained.available()[env_id]
     if not shipped:
         pytest.fail(f"no policy is shipped for {env_id}: add {pretrained.POLICIES}/{env_id}/<algo>/ "
