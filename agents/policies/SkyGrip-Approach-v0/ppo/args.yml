@@ -16,7 +16,7 @@ hyperparams: null
 n_envs: null
 near_weight: null
 no_progress: true
-out: /tmp/fb3/runs/closing
+out: runs/closing
 perception_steps: null
 resume: null
 rounds: null
