@@ -370,31 +370,25 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             terms = {"reward_sparse": 0.0 if success else -1.0}
         else:
             tilt = 1.0 - float(self.data.xmat[self._body_id][8])
+            clearance, closing = self._barrier_terms()
             terms = {
                 **rewards.goal_terms(error, self.approach_reward),
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
-                                      self._clearance_term(), self._facing_term(), self._closing_term()),
+                                      clearance=clearance, facing=self._facing_term(), closing=closing),
             }
         terms = {k: float(v) for k, v in terms.items()}
         return float(sum(terms.values())), terms
 
-    def _plate_clearance(self) -> float:
-        """The clearance (m) of the plate's nearest corner to the nearest flower head."""
+    def _barrier_terms(self) -> tuple[float, float]:
+        """``(reward_clearance, reward_closing)``: the barriers on the plate's clearance and on the
+        speed toward the target flower, from one plate clearance (both 0 without their weights)."""
+        if self.clearance_reward == 0.0 and self.closing_reward == 0.0:
+            return 0.0, 0.0
         d = self.data
-        return plate_clearance(d.site_xpos[self._ee_site], d.site_xmat[self._ee_site], self._head_fronts)
-
-    def _clearance_term(self) -> float:
-        """``reward_clearance``: the barrier on the plate's clearance (0 without the weight)."""
-        if self.clearance_reward == 0.0:
-            return 0.0
-        return rewards.clearance_penalty(self._plate_clearance(), self.clearance_reward)
-
-    def _closing_term(self) -> float:
-        """``reward_closing``: the barrier on the speed toward the target flower (0 without the weight)."""
-        if self.closing_reward == 0.0:
-            return 0.0
-        speed = -float(np.dot(self.data.qvel[0:3], self._target_normal))
-        return rewards.closing_penalty(speed, self._plate_clearance(), self.closing_reward)
+        clearance = plate_clearance(d.site_xpos[self._ee_site], d.site_xmat[self._ee_site], self._head_fronts)
+        speed = -float(np.dot(d.qvel[0:3], self._target_normal))
+        return (rewards.clearance_penalty(clearance, self.clearance_reward),
+                rewards.closing_penalty(speed, clearance, self.closing_reward))
 
     def _facing_term(self) -> float:
         """``reward_facing``: the plate's normal against the flower's (0 without the weight)."""

@@ -306,12 +306,13 @@ class PollinateEnv(SkyGripEnv):
             # The goal terms on the error this step was flown against (before the target moved on).
             error = np.asarray(info.get("ee_error_pollinated", info["ee_error"]))
             tilt = 1.0 - float(self.data.xmat[self._body_id][8])
+            clearance, closing = self._barrier_terms()
             terms = {
                 **rewards.goal_terms(error, self.approach_reward),
                 "reward_progress": rewards.max_goal_reward(self.approach_reward) * done,
                 "reward_pollination": rewards.success_bonus(None) * self._just_done,
                 **rewards.other_terms(a, prev_action, tilt, failed, self._success_reward(just_succeeded),
-                                      self._clearance_term(), self._facing_term(), self._closing_term()),
+                                      clearance=clearance, facing=self._facing_term(), closing=closing),
             }
         terms = {k: float(v) for k, v in terms.items()}
         return float(sum(terms.values())), terms
