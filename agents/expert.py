@@ -344,9 +344,11 @@ class ExpertAgent:
         seen = self._perception.update(obs, self._t)
         if seen is None:
             return None
-        # Perception gives the pollination point; the target stands `standoff` in front of it.
+        # Perception gives the pollination point; the target stands `standoff` in front of it,
+        # from a flower taken `camera_margin` nearer than seen (the mounting's uncertainty).
         normal = _unit(seen.normal)
-        return Target(seen.position + self.settings.standoff * normal, normal,
+        s = self.settings
+        return Target(seen.position + (s.standoff + s.camera_margin) * normal, normal,
                       seen.confidence, seen.time_since_seen)
 
 

@@ -223,7 +223,9 @@ class MissionExpert:
                 flower.done = flower.done or bool(s[6] > 0.5)
             return
         self._perception.update(obs, self._t)
-        standoff = self.expert.settings.standoff
+        # The target stands `standoff` in front of the seen flower, taken `camera_margin` nearer
+        # (ExpertSettings: the camera's mounting is known only to about a centimetre).
+        standoff = self.expert.settings.standoff + self.expert.settings.camera_margin
         for track in self._perception.tracker.tracks:
             if track.hits < self.mission.min_hits or track.confidence < self.mission.min_confidence:
                 continue

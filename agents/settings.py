@@ -110,6 +110,16 @@ class ExpertSettings:
     # Detector for obs_mode="rgbd" (a key of perception.DETECTOR_KINDS). Checked in every
     # obs mode, so a typo fails at once rather than on the first camera run.
     perception: str = "classical"
+    # m: in obs_mode="rgbd" the perceived flower is taken to stand this much nearer, along its
+    # normal, than perception places it: the expert aims, holds and measures its clearances
+    # from that nearer flower. The camera's mounting is known only to about a centimetre, and
+    # a mounting error moves every estimate alike (it does not average out over frames, and
+    # the depth image cannot see it: the plate sits on the same link as the camera).
+    # Development seeds 3000-3139 with a 1 cm / 1 deg mount error and image noise 8: Approach
+    # 97.9% with 1 contact -> 99.3% with none (median error 2.01 -> 2.13 cm), Align 100% ->
+    # 97.1% (4 time-outs, no contacts either way; 1.76 -> 2.02 cm); default rgbd (3000-3059)
+    # Approach 100% either way, 1.01 -> 1.26 cm, Align 98.3% -> 100%, 0.99 -> 1.38 cm. 0: off.
+    camera_margin: float = 0.01
 
     def __post_init__(self) -> None:
         if not isinstance(self.mppi, MPPISettings):
@@ -144,6 +154,7 @@ class ExpertSettings:
         check_range("wind_prior_time", self.wind_prior_time, 0.0, 10.0)
         check_int("max_delay", self.max_delay, 0, 20)
         check_choice("perception", self.perception, DETECTOR_KINDS)
+        check_range("camera_margin", self.camera_margin, 0.0, 0.05)
 
 
 #: What each task changes in :class:`ExpertSettings`, by env-id prefix (read-only).

@@ -356,3 +356,34 @@ def test_holding_out_for_the_unwind_stops_the_contacts_of_dying_gusts():
     seeds = [4031, 4086, 4222]
     assert _contacts(settings_for_env("SkyGrip-Align-v0", unwind_backoff=0.0), seeds) >= 2
     assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
+
+
+def test_camera_margin_takes_the_perceived_flower_nearer():
+    """obs_mode="rgbd": the target the expert flies to stands ``camera_margin`` further out along
+    the flower's normal than perception places it; state observations are not moved."""
+    env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
+    obs, info = env.reset(seed=3)
+    agents = [ExpertAgent.for_env("SkyGrip-Align-v0", obs_mode="rgbd", camera_margin=m) for m in (0.0, 0.02)]
+    for agent in agents:
+        agent.reset(seed=3)
+    for _ in range(20):  # both see the same frames (the first one flies); perception confirms in a few
+        action = agents[0].act(obs)
+        agents[1].act(obs)
+        if agents[0].target_estimate is not None:
+            break
+        obs, _, _, _, info = env.step(action)
+    assert agents[0].target_estimate is not None and agents[1].target_estimate is not None
+    normal = info["target_normal"]
+    shift = agents[1].target_estimate - agents[0].target_estimate
+    assert np.linalg.norm(shift) == pytest.approx(0.02, abs=1e-9)
+    assert float(np.dot(shift, normal)) > 0.0199  # out along the (true) normal, toward the vehicle
+    env.close()
+
+    env = gym.make("SkyGrip-Align-v0")
+    obs, info = env.reset(seed=3)
+    agent = ExpertAgent.for_env("SkyGrip-Align-v0", camera_margin=0.02)
+    agent.reset(seed=3)
+    agent.act(obs)
+    np.testing.assert_allclose(agent.target_estimate, info["target_pos"], atol=1e-6)
+    with pytest.raises(ConfigError, match="camera_margin"):
+        ExpertSettings(camera_margin=0.2)
