@@ -42,4 +42,5 @@ SkyGrip-Approach-v0:
   # closing_reward: PPO's contacts were arrivals, through the target into the petals at 0.3-0.4
   # m/s; with the closing barrier 3 seeds 95.7 +- 3.2% success, 2.3% contacts (without it, the
   # same session: 85.0 +- 9.6%, 12.0%), but holding looser (2.71 cm median against 1.58 cm).
+  # 800k steps: 92.7 +- 5.5%, 1.34 cm, but 3.7% contacts (best_model picks on success alone).
   env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0, closing_reward: 20.0}
