@@ -4,7 +4,8 @@
         [--env-kwargs obs_mode=rgbd wind_speed=1.0] [--perception classical|learned] [--workers N] \
         [--json out.json] [--plot DIR] [--video DIR] [--logs DIR]
 
-``--agent`` is ``expert``, ``random``, ``zero``, ``sb3:PATH`` (a saved
+``--agent`` is ``expert`` (``expert:K=V,K=V`` sets ExpertSettings fields, e.g.
+``expert:camera_margin=0``), ``random``, ``zero``, ``sb3:PATH`` (a saved
 stable-baselines3 model; ``sb3:ALGO:PATH`` names the algorithm, default PPO) or
 ``pretrained:NAME`` (a policy shipped for ``--env``: ``rl``, the best RL one, or
 an algorithm such as ``ppo``; an unknown NAME lists the shipped ones).
@@ -34,7 +35,8 @@ from skygrip_agents.statistics import format_table
 def build_parser() -> cli.ArgumentParser:
     p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
     cli.add_env_arguments(p)
-    p.add_argument("--agent", default="expert", help="expert | random | zero | sb3:PATH | pretrained:NAME "
+    p.add_argument("--agent", default="expert", help="expert | expert:K=V,... (ExpertSettings fields, e.g. "
+                   "expert:camera_margin=0) | random | zero | sb3:PATH | torch:PATH | pretrained:NAME "
                    "(a shipped policy for --env: rl, ppo, ...)")
     p.add_argument("--episodes", type=cli.positive_int, default=100)
     p.add_argument("--seed", type=int, default=0)

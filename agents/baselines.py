@@ -1,6 +1,7 @@
 """Agents to score beside the expert, and ``make_agent``: an agent from its command-line name.
 
-Every agent has ``reset(seed)`` and ``act(obs) -> action``. Names: ``expert``,
+Every agent has ``reset(seed)`` and ``act(obs) -> action``. Names: ``expert``
+(``expert:K=V,K=V`` sets :class:`~skygrip_agents.settings.ExpertSettings` fields),
 ``random``, ``zero``, ``sb3:PATH`` (a saved stable-baselines3 model;
 ``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``),
 ``torch:PATH`` (a BC / DAgger ``policy.pt``, :mod:`skygrip_agents.imitation`)
@@ -10,7 +11,10 @@ the best RL policy, or an algorithm; see :mod:`skygrip_agents.pretrained`).
 
 from __future__ import annotations
 
+import ast
+import dataclasses
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -18,10 +22,10 @@ import numpy as np
 from skygrip_agents.hold_margin import aim_short, hold_margin_of
 from skygrip_env import ConfigError, check_choice, check_obs_frame, fine_features, heading_frame_obs
 
-__all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "AGENT_NAMES",
-           "PERCEPTIONS", "make_pretrained"]
+__all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "expert_overrides",
+           "AGENT_NAMES", "PERCEPTIONS", "make_pretrained"]
 
-AGENT_NAMES = ("expert", "random", "zero", "sb3:PATH", "torch:PATH", "pretrained:NAME")
+AGENT_NAMES = ("expert", "expert:K=V,...", "random", "zero", "sb3:PATH", "torch:PATH", "pretrained:NAME")
 PERCEPTIONS = ("classical", "learned")  # the expert's detectors in obs_mode="rgbd"
 
 
@@ -191,6 +195,9 @@ def check_agent_name(name: str, env_id: str | None = None) -> str:
     """
     if name in ("expert", "random", "zero"):
         return name
+    if name.startswith("expert:"):
+        expert_overrides(name)
+        return name
     if name.startswith("sb3:") and len(name) > 4:
         spec = name[4:]
         _, sep, path = spec.partition(":")
@@ -208,8 +215,8 @@ def check_agent_name(name: str, env_id: str | None = None) -> str:
 
             policy_dir(env_id, name.partition(":")[2])
         return name
-    raise ConfigError(f"agent {name!r} is unknown; use expert, random, zero, sb3:PATH, torch:PATH or "
-                      "pretrained:NAME")
+    raise ConfigError(f"agent {name!r} is unknown; use expert, expert:K=V,..., random, zero, sb3:PATH, "
+                      "torch:PATH or pretrained:NAME")
 
 
 def make_pretrained(name: str, env_id: str):
@@ -226,6 +233,30 @@ def make_pretrained(name: str, env_id: str):
     return SB3Agent(f"{policy_algo(folder)}:{folder / 'model.zip'}", stats=stats if stats.is_file() else None)
 
 
+def expert_overrides(name: str) -> dict[str, Any]:
+    """The :class:`~skygrip_agents.settings.ExpertSettings` fields an ``expert:K=V,K=V`` agent name
+    sets (values read as Python literals, e.g. ``expert:camera_margin=0,solve_every=2``); ``{}``
+    for plain ``expert``. A pair that is not ``K=V`` or names no field raises ConfigError."""
+    if name == "expert":
+        return {}
+    from skygrip_agents.settings import ExpertSettings
+
+    fields = {f.name for f in dataclasses.fields(ExpertSettings)}
+    overrides: dict[str, Any] = {}
+    for pair in name.partition(":")[2].split(","):
+        key, sep, raw = pair.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"agent {name!r}: {pair!r} is not K=V (expert:K=V,K=V,...)")
+        if key not in fields:
+            raise ConfigError(f"agent {name!r}: {key!r} is not an ExpertSettings field; "
+                              f"choose from {', '.join(sorted(fields))}")
+        try:
+            overrides[key] = ast.literal_eval(raw)
+        except (ValueError, SyntaxError):
+            overrides[key] = raw
+    return overrides
+
+
 def make_agent(name: str, env: gym.Env, perception: str = "classical"):
     """The agent called ``name`` for ``env``; ``perception`` is the expert's detector in obs_mode=rgbd."""
     check_agent_name(name)
@@ -234,20 +265,22 @@ def make_agent(name: str, env: gym.Env, perception: str = "classical"):
         return RandomAgent(env.action_space)
     if name == "zero":
         return ZeroAgent(env.action_space)
-    if name == "expert":
+    if name == "expert" or name.startswith("expert:"):
         from skygrip_agents import ExpertAgent
+
+        overrides = expert_overrides(name)
 
         unwrapped = env.unwrapped
         if hasattr(unwrapped, "num_distractors"):  # a mission (SkyGrip-Pollinate): flower after flower
             from skygrip_agents.mission import MissionExpert
             from skygrip_agents.settings import settings_for_env
 
-            settings = settings_for_env("SkyGrip-Approach-v0", standoff=unwrapped.standoff,
-                                        perception=perception)
+            settings = settings_for_env("SkyGrip-Approach-v0", **{"standoff": unwrapped.standoff,
+                                                                   "perception": perception, **overrides})
             return MissionExpert.for_env(env, settings=settings)
         return ExpertAgent.for_env(env.spec.id if env.spec else "", unwrapped.obs_mode, unwrapped.action_mode,
                                    control_dt=unwrapped.control_dt, image_size=unwrapped.image_size,
-                                   standoff=unwrapped.standoff, perception=perception)
+                                   **{"standoff": unwrapped.standoff, "perception": perception, **overrides})
     if name.startswith("pretrained:"):
         if env.spec is None:
             raise ConfigError(f"agent {name}: the env has no registered id to pick a shipped policy by")

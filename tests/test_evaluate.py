@@ -68,6 +68,21 @@ def test_perception_reaches_the_expert():
         env.close()
 
 
+def test_expert_settings_reach_the_expert():
+    """``expert:K=V,K=V`` sets ExpertSettings fields, over the task preset, and nothing else."""
+    env = gym.make("SkyGrip-Approach-v0", obs_mode="rgbd")
+    try:
+        plain = make_agent("expert", env).settings
+        agent = make_agent("expert:camera_margin=0,solve_every=2", env)
+        assert (agent.settings.camera_margin, agent.settings.solve_every) == (0.0, 2)
+        assert plain.camera_margin == 0.01 and plain.solve_every != 2
+        assert agent.settings.standoff == plain.standoff  # the env's standoff still reaches it
+        with pytest.raises(ConfigError, match="camera_margin"):  # out of range: the field's own check
+            make_agent("expert:camera_margin=0.5", env)
+    finally:
+        env.close()
+
+
 @pytest.mark.slow
 def test_cli_expert_end_to_end(tmp_path):
     out = tmp_path / "out.json"
@@ -142,6 +157,9 @@ def _corrupt_model(folder: Path) -> Path:
     (["--env-kwargs", "wind_speed=fast"], "wind_speed='fast' is not a number"),
     (["--env-kwargs", "colour=red"], "unknown parameter 'colour'"),
     (["--agent", "teleport"], "agent 'teleport' is unknown"),
+    (["--agent", "expert:warp=9"], "'warp' is not an ExpertSettings field"),
+    (["--agent", "expert:camera_margin"], "'camera_margin' is not K=V"),
+    (["--agent", "expert:solve_every=0"], "solve_every"),
     (["--agent", "sb3:{tmp}/missing.zip", "--workers", "1"], "no model file"),
     (["--agent", "sb3:{tmp}/missing.zip", "--workers", "2"], "no model file"),  # raised in a worker
     (["--agent", "sb3:ppo:{corrupt}"], "cannot load"),
