@@ -34,7 +34,7 @@ HYPERPARAMS = Path(__file__).resolve().parents[1] / "hyperparams"  # the reposit
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
 REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
 _RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
-             "obs_frame", "fine_features")
+             "obs_frame", "fine_features", "select_checkpoint")
 
 
 def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> dict[str, Any]:
@@ -131,7 +131,9 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     the run's total timesteps, in the same folder. ``record`` is written to
     ``args.yml`` (train.py passes its command line), else this call's arguments.
     Writes TensorBoard logs (``tb/``), ``checkpoints/`` and ``timing.yml`` (wall
-    seconds, env steps, env steps/s). Bad settings raise :class:`skygrip_env.ConfigError`.
+    seconds, env steps, env steps/s). A recipe with ``select_checkpoint: {episodes: N, seed: S}``
+    then picks the model on development seeds (:func:`skygrip_agents.selection.select_checkpoint`,
+    into ``RUN/selected/``). Bad settings raise :class:`skygrip_env.ConfigError`.
     """
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
@@ -165,6 +167,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
             params["n_envs"] = n_envs
         params["env_kwargs"] = {**(params.get("env_kwargs") or {}), **(env_kwargs or {})}
     env_kwargs = dict(params.get("env_kwargs") or {})
+    selection = _selection_of(params)  # checked before any env starts
     her = her or bool(params.get("her", False))
     if her and (algo == "ppo" or env_kwargs.get("obs_mode") != "goal"):
         raise ConfigError("--her needs --algo sac|td3|tqc and --env-kwargs obs_mode=goal")
@@ -245,7 +248,31 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     (run / "timing.yml").write_text(yaml.safe_dump(timing))
     env.close()
     eval_env.close()
+    if selection:
+        from skygrip_agents.evaluation import default_workers
+        from skygrip_agents.selection import select_checkpoint
+
+        select_checkpoint(run, selection["episodes"], selection["seed"], workers=default_workers(),
+                          env_id=env_id)
     return run
+
+
+def _selection_of(params: dict[str, Any]) -> dict[str, int] | None:
+    """The recipe's ``select_checkpoint`` (``{episodes, seed}``, defaults 100 and 7000), or None."""
+    value = params.get("select_checkpoint")
+    if value is None or value is False:
+        return None
+    if value is True:
+        value = {}
+    if not isinstance(value, dict) or set(value) - {"episodes", "seed"}:
+        raise ConfigError(f"select_checkpoint={value!r} must be true or a mapping of episodes and seed")
+    episodes, seed = value.get("episodes", 100), value.get("seed", 7000)
+    if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
+        raise ConfigError(f"select_checkpoint.episodes={episodes!r} must be an integer >= 1")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0 or seed + episodes > REPORT_SEEDS:
+        raise ConfigError(f"select_checkpoint.seed={seed!r}: its {episodes} seeds must lie in "
+                          f"0..{REPORT_SEEDS - 1}, below the report seeds")
+    return {"episodes": episodes, "seed": seed}
 
 
 def _latest_checkpoint(run: Path) -> tuple[Path | None, Path | None]:

@@ -9,7 +9,9 @@ and seed, ``skygrip_agents.training.train`` trains a run folder under ``--out``
 (``--timesteps`` overrides the recipe's budget: a smoke run); ``--from-runs DIR``
 trains nothing and takes the newest run folder under DIR whose ``args.yml`` has
 that algo, env and seed (and, with ``--timesteps``, that budget). Each run's
-``best_model.zip`` (its ``model.zip`` if no evaluation during training saved one)
+``selected/best_model.zip`` (a recipe's ``select_checkpoint``: the model picked on development
+seeds, ``skygrip_agents.selection``), else ``best_model.zip`` (its ``model.zip`` if no
+evaluation during training saved one)
 is scored on ``--episodes`` report seeds from 100000, which training never sees,
 and so is the expert, both in the env's default settings: of the recipe's
 ``env_kwargs`` only the policy's interface (:data:`INTERFACE_KWARGS`: observation,
@@ -122,8 +124,8 @@ def run_facts(run: Path) -> dict[str, Any]:
     training wall time (s) and env steps/s."""
     args, config = _read_yaml(run / "args.yml"), _read_yaml(run / "config.yml")
     timing = _read_yaml(run / "timing.yml")  # train()'s wall time and env steps, when it writes them
-    best = run / "best_model.zip"
-    model = best if best.is_file() else run / "model.zip"
+    best, selected = run / "best_model.zip", run / "selected" / "best_model.zip"
+    model = selected if selected.is_file() else best if best.is_file() else run / "model.zip"
     if not model.is_file():
         raise ConfigError(f"run {run} has neither best_model.zip nor model.zip (still training?)")
     steps = timing.get("env_steps") or _num_timesteps(run / "model.zip") or config.get("total_timesteps")
@@ -131,7 +133,8 @@ def run_facts(run: Path) -> dict[str, Any]:
     if wall is None and (run / "model.zip").is_file():  # from the file times: args.yml first, model last
         wall = (run / "model.zip").stat().st_mtime - (run / "args.yml").stat().st_mtime
     env_kwargs = config.get("env_kwargs") or args.get("env_kwargs") or {}
-    return {"run": str(run), "model": "best" if model == best else "final", "model_path": str(model),
+    kind = "selected" if model == selected else "best" if model == best else "final"
+    return {"run": str(run), "model": kind, "model_path": str(model),
             "train_env_kwargs": env_kwargs,
             "env_kwargs": {k: v for k, v in env_kwargs.items() if k in INTERFACE_KWARGS},
             "env_steps": None if steps is None else int(steps),

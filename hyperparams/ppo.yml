@@ -28,7 +28,13 @@ SkyGrip-Align-v0:
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
   # 1.5M steps before approach_reward; with it a pilot (seed 1) was at 80-90% from 300k.
-  total_timesteps: 600000
+  # 600k steps with the closing barrier below: 3 seeds 95.7 +- 3.2%, 2.3% contacts, 2.71 cm.
+  total_timesteps: 800000
+  # best_model.zip (best mean reward over 10 evaluation episodes) cannot see a contact rate of a
+  # few percent: pick among it and the checkpoints (every 200k steps) on development seeds
+  # 7000-7099, success less contacts (skygrip_agents.selection; RUN/selected/). 800k steps:
+  # best_model.zip 92.7 +- 5.5%, 3.7% contacts; selected 95.7 +- 3.8%, 0.7%, 1.84 cm.
+  select_checkpoint: {episodes: 100, seed: 7000}
   obs_frame: heading
   # The target starts 1-4 m away: squashed copies of target_rel and uav_vel
   # (skygrip_env.FineFeatures) keep the last centimetres visible after normalization.
@@ -42,5 +48,4 @@ SkyGrip-Approach-v0:
   # closing_reward: PPO's contacts were arrivals, through the target into the petals at 0.3-0.4
   # m/s; with the closing barrier 3 seeds 95.7 +- 3.2% success, 2.3% contacts (without it, the
   # same session: 85.0 +- 9.6%, 12.0%), but holding looser (2.71 cm median against 1.58 cm).
-  # 800k steps: 92.7 +- 5.5%, 1.34 cm, but 3.7% contacts (best_model picks on success alone).
   env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0, closing_reward: 20.0}

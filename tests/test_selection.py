@@ -64,3 +64,41 @@ def test_cli_prints_the_candidates(run, capsys):
     assert f"{record['selected']}" in out and "<- selected" in out
     with pytest.raises(SystemExit, match="error: .*development seeds"):
         module.main([str(run), "--episodes", "2", "--seed", "100000", "--no-progress"])
+
+
+def _recipe(tmp_path, select) -> Path:
+    import yaml
+
+    path = tmp_path / "ppo.yml"
+    path.write_text(yaml.safe_dump({"default": {"policy": "MlpPolicy", "n_steps": 64, "batch_size": 64,
+                                                "normalize": True, "select_checkpoint": select}}))
+    return path
+
+
+def test_a_recipe_with_select_checkpoint_selects_after_training(tmp_path):
+    """``select_checkpoint`` in the YAML: train() ends with the selection, and the benchmark scores it."""
+    import importlib.util
+
+    run = train("ppo", ENV, seed=0, out=tmp_path / "runs", timesteps=256, n_envs=2, eval_freq=128,
+                eval_episodes=1, checkpoint_freq=128, progress=False,
+                hyperparams=_recipe(tmp_path, {"episodes": 2, "seed": 7000}))
+    record = json.loads((run / "selected" / "selection.json").read_text())
+    assert (record["episodes"], record["seed"]) == (2, 7000)
+    assert [c["name"] for c in record["candidates"]] == ["best_model", "checkpoint_128", "checkpoint_256"]
+    spec = importlib.util.spec_from_file_location("rl_baselines", ROOT / "benchmarks" / "rl_baselines.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    facts = bench.run_facts(run)
+    assert facts["model"] == "selected" and facts["model_path"] == str(run / "selected" / "best_model.zip")
+
+
+@pytest.mark.parametrize("select, message", [
+    ({"episodes": 0}, "episodes=0 must be an integer >= 1"),
+    ({"seed": 99_990, "episodes": 20}, "below the report seeds"),
+    ({"seeds": 3}, "must be true or a mapping"),
+])
+def test_a_bad_select_checkpoint_fails_before_a_run_folder_is_made(tmp_path, select, message):
+    with pytest.raises(ConfigError, match=message):
+        train("ppo", ENV, seed=0, out=tmp_path / "runs", timesteps=256, n_envs=1, progress=False,
+              hyperparams=_recipe(tmp_path, select))
+    assert not (tmp_path / "runs").exists()
