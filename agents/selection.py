@@ -20,11 +20,11 @@ from pathlib import Path
 from typing import Any
 
 from skygrip_agents.evaluation import evaluate, write_json
+from skygrip_agents.training import REPORT_SEEDS
 from skygrip_env import ConfigError
 
-__all__ = ["REPORT_SEED", "candidates", "select_checkpoint"]
+__all__ = ["candidates", "check_development_seeds", "select_checkpoint"]
 
-REPORT_SEED = 100_000  # DESIGN.md: report seeds are 100,000 up; selection stays below them
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")
 _RUN_FILES = ("config.yml", "args.yml")
 
@@ -46,6 +46,13 @@ def candidates(run: Path) -> list[tuple[str, Path, Path | None]]:
         stats = path.with_name(f"rl_model_vecnormalize_{step}_steps.pkl")
         found.append((f"checkpoint_{step}", path, stats if stats.is_file() else None))
     return found
+
+
+def check_development_seeds(seed: int, episodes: int) -> None:
+    """ConfigError unless seeds ``seed`` .. ``seed + episodes - 1`` all lie below the report seeds."""
+    if seed < 0 or seed + episodes > REPORT_SEEDS:
+        raise ConfigError(f"seeds {seed}..{seed + episodes - 1}: selection must use development seeds, "
+                          f"0..{REPORT_SEEDS - 1}, below the report seeds ({REPORT_SEEDS} up)")
 
 
 def _stage(run: Path, model: Path, stats: Path | None, folder: Path) -> Path:
@@ -70,9 +77,7 @@ def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, wo
         raise ConfigError(f"run {run}: no such folder")
     if episodes < 1:
         raise ConfigError(f"episodes={episodes} must be >= 1")
-    if seed < 0 or seed + episodes > REPORT_SEED:
-        raise ConfigError(f"seeds {seed}..{seed + episodes - 1}: selection must use development seeds, "
-                          f"0..{REPORT_SEED - 1} (the report seeds start at {REPORT_SEED})")
+    check_development_seeds(seed, episodes)
     if env_id is None:
         import yaml
 
@@ -98,7 +103,7 @@ def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, wo
     order = sorted(range(len(scored)),
                    key=lambda i: (-scored[i]["score"], scored[i]["flower_contact_rate"], i))
     chosen = scored[order[0]]
-    name, model, stats = found[order[0]]
+    _, model, stats = found[order[0]]
     out = run / "selected"
     if out.exists():
         shutil.rmtree(out)

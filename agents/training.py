@@ -269,9 +269,11 @@ def _selection_of(params: dict[str, Any]) -> dict[str, int] | None:
     episodes, seed = value.get("episodes", 100), value.get("seed", 7000)
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ConfigError(f"select_checkpoint.episodes={episodes!r} must be an integer >= 1")
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0 or seed + episodes > REPORT_SEEDS:
-        raise ConfigError(f"select_checkpoint.seed={seed!r}: its {episodes} seeds must lie in "
-                          f"0..{REPORT_SEEDS - 1}, below the report seeds")
+    if not isinstance(seed, int) or isinstance(seed, bool):
+        raise ConfigError(f"select_checkpoint.seed={seed!r} must be an integer")
+    from skygrip_agents.selection import check_development_seeds
+
+    check_development_seeds(seed, episodes)
     return {"episodes": episodes, "seed": seed}
 
 
