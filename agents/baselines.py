@@ -55,6 +55,12 @@ class ZeroAgent:
         return np.zeros(self.action_space.shape, dtype=np.float32)
 
 
+#: What an SB3 model loads without for playing: an off-policy model's replay buffer is not rebuilt
+#: (a HER buffer would need the training env; SB3 otherwise asserts "You must pass an environment").
+#: Keys a saved model lacks (PPO's) are ignored.
+_PLAY_ONLY = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+
+
 class SB3Agent:
     """A saved stable-baselines3 (or sb3-contrib ``tqc``) model, with the VecNormalize statistics beside it.
 
@@ -91,7 +97,7 @@ class SB3Agent:
             raise ConfigError(f"agent sb3:{spec}: no model file {path}")
         cls = _algo_class(algo, f"agent sb3:{spec}")
         try:
-            self.model = cls.load(path, device="cpu")
+            self.model = cls.load(path, device="cpu", custom_objects=_PLAY_ONLY)
         except Exception as exc:  # a corrupted or foreign file: zip, JSON, pickle or torch errors
             raise ConfigError(f"agent sb3:{spec}: cannot load {path} as a {algo.upper()} model: "
                               f"{type(exc).__name__}: {exc}") from exc

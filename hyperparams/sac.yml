@@ -36,4 +36,6 @@ SkyGrip-Approach-v0:
   # Without facing_reward, PPO held with the body and plate turned 10-75 deg from the flower
   # (the expert: within 6 deg), which brings a plate corner into it; approach_reward: the
   # distance term is flat beyond ~1 m (as the PPO recipe).
-  env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0}
+  # closing_reward: the same closing barrier as the PPO recipe (the dense reward is the same for
+  # every algorithm).
+  env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0, closing_reward: 20.0}

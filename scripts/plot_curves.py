@@ -85,8 +85,8 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
 
 def _recipe_label(run: Path) -> str:
     """", heading frame, fine features, 400k steps" from the run's config.yml (empty without one; also
-    HER and the clearance, facing and approach rewards): runs of one algorithm under different recipes are
-    different lines, not seeds of one."""
+    HER and the clearance, facing, approach and closing rewards): runs of one algorithm under
+    different recipes are different lines, not seeds of one."""
     import yaml
 
     path = run / "config.yml"
@@ -100,7 +100,7 @@ def _recipe_label(run: Path) -> str:
     label += ", fine features" if config.get("fine_features") else ""
     label += ", HER" if config.get("her") else ""
     env_kwargs = config.get("env_kwargs") or {}
-    for key in ("clearance_reward", "facing_reward", "approach_reward"):
+    for key in ("clearance_reward", "facing_reward", "approach_reward", "closing_reward"):
         weight = env_kwargs.get(key)
         label += f", {key.replace('_', ' ')} {float(weight):g}" if weight else ""
     steps = config.get("total_timesteps")

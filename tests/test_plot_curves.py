@@ -86,8 +86,8 @@ def test_cli_errors_are_one_line(tmp_path, make, message):
 
 
 def test_recipes_are_separate_lines(tmp_path):
-    """Runs of one algorithm with another frame, fine features, HER, clearance or facing reward or budget
-    are not seeds of one line."""
+    """Runs of one algorithm with another frame, fine features, HER, clearance, facing or closing
+    reward or budget are not seeds of one line."""
     runs = tmp_path / "runs"
     env = "SkyGrip-Approach-v0"
     recipes = [{"obs_frame": "heading", "total_timesteps": 1000},
@@ -98,7 +98,9 @@ def test_recipes_are_separate_lines(tmp_path):
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
                 "env_kwargs": {"terminate_on_success": False, "facing_reward": 1.0}},
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
-                "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0}}]
+                "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0}},
+               {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
+                "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0, "closing_reward": 20.0}}]
     for n, config in enumerate(recipes, start=1):
         run = _fake_run(runs, "ppo", env, n, seed=n, success=[[0, 1], [1, 1]])
         (run / "config.yml").write_text(yaml.safe_dump(config))
@@ -111,4 +113,6 @@ def test_recipes_are_separate_lines(tmp_path):
                      "ppo, heading frame, fine features, clearance reward 2, 1k steps": [4],
                      "ppo, heading frame, fine features, facing reward 1, 1k steps": [5],
                      "ppo, heading frame, fine features, facing reward 1, approach reward 1, 1k steps": [6],
+                     "ppo, heading frame, fine features, facing reward 1, approach reward 1, "
+                     "closing reward 20, 1k steps": [7],
                      "tqc, HER, 1k steps": [0]}

@@ -144,6 +144,13 @@ def test_sac_her_on_goal_observations(tmp_path):
     run = train("sac", "SkyGrip-Align-v0", her=True, env_kwargs={"obs_mode": "goal"}, hyperparams=hp,
                 eval_freq=1000, out=tmp_path)
     assert (run / "model.zip").is_file() and not (run / "vecnormalize.pkl").exists()
+    # It plays on goal observations through evaluate.py's loader (HER's replay buffer, which would
+    # need the training env, is not rebuilt for playing).
+    from skygrip_agents.evaluation import evaluate
+
+    played = evaluate("SkyGrip-Align-v0", agent=f"sb3:sac:{run / 'model.zip'}", episodes=1, seed=7000,
+                      env_kwargs={"obs_mode": "goal"})
+    assert played.results[0]["sim_seconds"] > 0.0
 
 
 @pytest.mark.slow
