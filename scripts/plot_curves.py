@@ -144,7 +144,8 @@ def plot_env(env_id: str, algos: dict[str, list[Curve]], path: Path, band: str =
         ax.set(xlabel="env steps", ylabel="success rate (evaluation episodes)", ylim=(-0.02, 1.02),
                title=f"{env_id}: mean over seeds, {'min-max' if band != 'std' else '+-1 std'} band")
         ax.grid(alpha=0.3)
-        ax.legend(loc="lower right")
+        # Below the axes: the recipes' labels are long, and inside they would hide the curves.
+        ax.legend(loc="upper left", bbox_to_anchor=(0.0, -0.13), fontsize=8, frameon=False)
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=120, bbox_inches="tight")
     finally:

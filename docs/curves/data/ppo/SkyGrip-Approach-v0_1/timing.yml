@@ -1,0 +1,5 @@
+env_steps: 600064
+env_steps_per_second: 188.7
+n_envs: 8
+resumed_from_steps: 0
+wall_seconds: 3179.8

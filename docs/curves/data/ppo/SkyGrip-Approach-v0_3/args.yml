@@ -1,0 +1,25 @@
+algo: ppo
+beta: null
+checkpoint_freq: null
+controller: null
+dataset: null
+env: SkyGrip-Approach-v0
+env_kwargs:
+- closing_reward=20
+episodes_per_round: null
+epochs: null
+eval_episodes: 10
+eval_freq: 50000
+fine_features: false
+her: false
+hyperparams: null
+n_envs: null
+near_weight: null
+no_progress: true
+out: /tmp/fb3/runs/closing
+perception_steps: null
+resume: null
+rounds: null
+scan: false
+seed: 2
+timesteps: null
