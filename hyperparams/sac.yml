@@ -26,6 +26,8 @@ SkyGrip-Align-v0:
   learning_starts: 10000
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
+  # 400k steps (seed 0, 117 min here): 0%, every report episode a crash; the training evaluations
+  # were 0% throughout, the episodes lengthening from 38 to 233 of 1000 steps. Too few steps.
   total_timesteps: 400000
   obs_frame: heading
   n_envs: 4
