@@ -12,6 +12,10 @@ shortest run, with a shaded min-max band (``--band std``: mean +- one standard
 deviation). Writes ``<out>/<env_id>_success.png`` (default out: ``RUNS_DIR/plots``)
 and prints the final success rate per algorithm and env (mean +- std over seeds of
 each run's last evaluation).
+
+The README's figures: ``python scripts/plot_curves.py docs/curves/data --out docs/curves``
+(``docs/curves/data`` keeps each run's ``evaluations.npz``, ``args.yml``, ``config.yml`` and
+``timing.yml``; the models are not kept).
 """
 
 from __future__ import annotations
