@@ -11,7 +11,6 @@ the best RL policy, or an algorithm; see :mod:`skygrip_agents.pretrained`).
 
 from __future__ import annotations
 
-import ast
 import dataclasses
 from pathlib import Path
 from typing import Any
@@ -19,6 +18,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from skygrip_agents.cli import literal_value
 from skygrip_agents.hold_margin import aim_short, hold_margin_of
 from skygrip_env import ConfigError, check_choice, check_obs_frame, fine_features, heading_frame_obs
 
@@ -256,10 +256,7 @@ def expert_overrides(name: str) -> dict[str, Any]:
         if key not in fields:
             raise ConfigError(f"agent {name!r}: {key!r} is not an ExpertSettings field; "
                               f"choose from {', '.join(sorted(fields))}")
-        try:
-            overrides[key] = ast.literal_eval(raw)
-        except (ValueError, SyntaxError):
-            overrides[key] = raw
+        overrides[key] = literal_value(raw)
     return overrides
 
 

@@ -17,7 +17,8 @@ from typing import Any
 import skygrip_env
 from skygrip_env import ConfigError, SkyGripError
 
-__all__ = ["ArgumentParser", "parse_env_kwargs", "add_env_arguments", "positive_int", "exit_on_error"]
+__all__ = ["ArgumentParser", "parse_env_kwargs", "literal_value", "add_env_arguments", "positive_int",
+           "exit_on_error"]
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -34,11 +35,16 @@ def parse_env_kwargs(pairs: list[str]) -> dict[str, Any]:
         key, sep, raw = pair.partition("=")
         if not sep or not key:
             raise ConfigError(f"--env-kwargs: {pair!r} is not key=value")
-        try:
-            kwargs[key] = ast.literal_eval(raw)
-        except (ValueError, SyntaxError):
-            kwargs[key] = raw
+        kwargs[key] = literal_value(raw)
     return kwargs
+
+
+def literal_value(raw: str) -> Any:
+    """A command-line value as a Python literal (``0.5``, ``True``, ``(1, 2)``), else the raw string."""
+    try:
+        return ast.literal_eval(raw)
+    except (ValueError, SyntaxError):
+        return raw
 
 
 def add_env_arguments(parser: argparse.ArgumentParser, default_env: str = "SkyGrip-Align-v0") -> None:

@@ -13,19 +13,17 @@ candidate) to ``RUN/selected/``, a folder that ``sb3:RUN/selected/best_model.zip
 
 from __future__ import annotations
 
-import re
 import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
 
 from skygrip_agents.evaluation import evaluate, write_json
-from skygrip_agents.training import REPORT_SEEDS
+from skygrip_agents.training import REPORT_SEEDS, checkpoints
 from skygrip_env import ConfigError
 
 __all__ = ["candidates", "check_development_seeds", "select_checkpoint"]
 
-_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")
 _RUN_FILES = ("config.yml", "args.yml")
 
 
@@ -37,14 +35,7 @@ def candidates(run: Path) -> list[tuple[str, Path, Path | None]]:
     if best.is_file():
         stats = run / "vecnormalize.pkl"
         found.append(("best_model", best, stats if stats.is_file() else None))
-    steps = []
-    for path in (run / "checkpoints").glob("rl_model_*_steps.zip"):
-        match = _CHECKPOINT.fullmatch(path.name)
-        if match:
-            steps.append((int(match.group(1)), path))
-    for step, path in sorted(steps):
-        stats = path.with_name(f"rl_model_vecnormalize_{step}_steps.pkl")
-        found.append((f"checkpoint_{step}", path, stats if stats.is_file() else None))
+    found += [(f"checkpoint_{steps}", path, stats) for steps, path, stats in checkpoints(run)]
     return found
 
 

@@ -16,6 +16,7 @@ episodes during training start from seed ``seed + 10_000``, below the report see
 from __future__ import annotations
 
 import ast
+import re
 import time
 from pathlib import Path
 from typing import Any
@@ -33,6 +34,7 @@ ALGOS = ("ppo", "sac", "td3", "tqc")  # tqc: sb3-contrib
 HYPERPARAMS = Path(__file__).resolve().parents[1] / "hyperparams"  # the repository's hyperparams/
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
 REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
+_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")  # CheckpointCallback's file names
 _RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
              "obs_frame", "fine_features", "select_checkpoint")
 
@@ -277,15 +279,23 @@ def _selection_of(params: dict[str, Any]) -> dict[str, int] | None:
     return {"episodes": episodes, "seed": seed}
 
 
+def checkpoints(run: Path) -> list[tuple[int, Path, Path | None]]:
+    """``(env steps, checkpoints/rl_model_<N>_steps.zip, its VecNormalize stats or None)`` of a run,
+    by step."""
+    found = []
+    for path in (Path(run) / "checkpoints").glob("rl_model_*_steps.zip"):
+        match = _CHECKPOINT.fullmatch(path.name)
+        if match:
+            steps = int(match.group(1))
+            stats = path.with_name(f"rl_model_vecnormalize_{steps}_steps.pkl")
+            found.append((steps, path, stats if stats.is_file() else None))
+    return sorted(found, key=lambda item: item[0])
+
+
 def _latest_checkpoint(run: Path) -> tuple[Path | None, Path | None]:
     """(newest ``checkpoints/rl_model_<N>_steps.zip``, its VecNormalize stats or None)."""
-    zips = (run / "checkpoints").glob("rl_model_*_steps.zip")
-    found = sorted(((int(p.stem.split("_")[-2]), p) for p in zips), key=lambda item: item[0])
-    if not found:
-        return None, None
-    steps, path = found[-1]
-    stats = run / "checkpoints" / f"rl_model_vecnormalize_{steps}_steps.pkl"
-    return path, stats if stats.is_file() else None
+    found = checkpoints(run)
+    return found[-1][1:] if found else (None, None)
 
 
 def _has_tensorboard() -> bool:

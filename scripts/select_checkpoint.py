@@ -13,7 +13,6 @@ settings, and copies the one with the highest success rate less flower-contact r
 
 from __future__ import annotations
 
-import argparse
 import os
 from pathlib import Path
 
@@ -25,7 +24,7 @@ from skygrip_agents.selection import select_checkpoint
 
 
 def main(argv: list[str] | None = None) -> dict:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a train.py run folder of an SB3 algorithm")
     p.add_argument("--episodes", type=cli.positive_int, default=100)
     p.add_argument("--seed", type=int, default=7000, help="first development seed (episodes use seed + i)")
