@@ -1,4 +1,5 @@
-"""Training callbacks: evaluation with shared normalization, best-model statistics, progress."""
+"""Training callbacks: evaluation with shared normalization, best-model statistics, progress,
+and a start-spread curriculum."""
 
 from __future__ import annotations
 
@@ -6,7 +7,41 @@ from pathlib import Path
 
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
-__all__ = ["SyncNormalizeEval", "SaveNormalizeWithBest", "ProgressCallback"]
+__all__ = ["SyncNormalizeEval", "SaveNormalizeWithBest", "ProgressCallback", "StartSpreadCurriculum",
+           "check_curriculum"]
+
+#: A recipe's ``curriculum`` mapping: key -> (default, check, what is allowed).
+CURRICULUM_KEYS = {
+    "start": (0.2, lambda v: 0.0 <= v <= 1.0, "a number in 0-1"),
+    "step": (0.2, lambda v: 0.0 < v <= 1.0, "a number in (0, 1]"),
+    "success": (0.8, lambda v: 0.0 <= v <= 1.0, "a number in 0-1"),
+    "episodes": (50, lambda v: isinstance(v, int) and v >= 1, "an integer >= 1"),
+}
+
+
+def check_curriculum(value) -> dict | None:
+    """The recipe's ``curriculum`` with defaults filled in (None: no curriculum); raises ConfigError.
+
+    ``true`` takes every default; a mapping may set ``start``, ``step``, ``success``, ``episodes``.
+    """
+    from skygrip_env import ConfigError
+
+    if value is None or value is False:
+        return None
+    if value is True:
+        value = {}
+    if not isinstance(value, dict):
+        raise ConfigError(f"curriculum={value!r} must be true or a mapping of {sorted(CURRICULUM_KEYS)}")
+    unknown = sorted(set(value) - set(CURRICULUM_KEYS))
+    if unknown:
+        raise ConfigError(f"curriculum: unknown key {unknown[0]!r}; allowed: {sorted(CURRICULUM_KEYS)}")
+    out = {}
+    for key, (default, ok, allowed) in CURRICULUM_KEYS.items():
+        v = value.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not ok(v):
+            raise ConfigError(f"curriculum.{key}={v!r} must be {allowed}")
+        out[key] = int(v) if key == "episodes" else float(v)
+    return out
 
 
 class SyncNormalizeEval(EvalCallback):
@@ -84,3 +119,70 @@ class ProgressCallback(BaseCallback):
     def _on_training_end(self) -> None:
         if self._bar is not None:
             self._bar.close()
+
+
+class StartSpreadCurriculum(BaseCallback):
+    """Widen the training envs' ``start_spread`` as their episodes succeed.
+
+    The training envs start at ``start``; once ``episodes`` training episodes begun at
+    the current spread have ended and at least ``success`` of them succeeded
+    (``info["is_success"]`` at their last step, the 5 cm metric), the spread grows by
+    ``step`` (up to 1, the task's own start distribution) through
+    ``env_method("set_start_spread", s)``; below ``success`` the count starts again.
+    Episodes begun before a change are not counted (a vector env resets inside its
+    step, before the callback sees it end). The evaluation env is not touched: it
+    scores the full task. The spread is logged (``curriculum/start_spread``) and each
+    change written to ``path`` (YAML: the current spread and the env step of each
+    change), which a resumed run reads back.
+    """
+
+    def __init__(self, vec_env, start: float, step: float, success: float, episodes: int,
+                 path: Path | None = None) -> None:
+        super().__init__()
+        self._vec_env = vec_env
+        self.spread, self._step, self._success, self._episodes = float(start), step, success, episodes
+        self._path = Path(path) if path is not None else None
+        self.history: list[dict] = []
+        self._outcomes: list[bool] = []
+        self._started: list[float] = []
+        if self._path is not None and self._path.is_file():  # a resumed run carries on
+            import yaml
+
+            saved = yaml.safe_load(self._path.read_text()) or {}
+            self.spread = float(saved.get("start_spread", self.spread))
+            self.history = list(saved.get("history", []))
+
+    def _on_training_start(self) -> None:
+        self._vec_env.env_method("set_start_spread", self.spread)
+        # Every env resets at learn()'s start, after this: its first episode has this spread.
+        self._started = [self.spread] * self._vec_env.num_envs
+        if not self.history:
+            self._record()
+
+    def _on_step(self) -> bool:
+        for i, (done, info) in enumerate(zip(self.locals["dones"], self.locals["infos"], strict=True)):
+            if not done:
+                continue
+            if self._started[i] == self.spread:
+                self._outcomes.append(bool(info.get("is_success", False)))
+            self._started[i] = self.spread  # its next episode (already reset) has this spread
+        if len(self._outcomes) >= self._episodes:
+            rate = sum(self._outcomes) / len(self._outcomes)
+            self.logger.record("curriculum/success_rate", rate)
+            if rate >= self._success and self.spread < 1.0:
+                self.spread = min(1.0, round(self.spread + self._step, 6))
+                self._vec_env.env_method("set_start_spread", self.spread)
+                self._record(rate)
+            self._outcomes = []
+        self.logger.record("curriculum/start_spread", self.spread)
+        return True
+
+    def _record(self, rate: float | None = None) -> None:
+        self.history.append({"timesteps": int(self.num_timesteps), "start_spread": self.spread,
+                             **({} if rate is None else {"success_rate": round(rate, 3)})})
+        if self._path is not None:
+            import yaml
+
+            from skygrip_agents.evaluation import write_atomic
+
+            write_atomic(self._path, yaml.safe_dump({"start_spread": self.spread, "history": self.history}))

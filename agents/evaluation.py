@@ -30,7 +30,8 @@ from skygrip_agents.plots import plot_episodes, plot_missions, video_frame, writ
 from skygrip_agents.statistics import summarize
 from skygrip_env import ConfigError
 
-__all__ = ["EpisodeLog", "Evaluation", "run_episode", "evaluate", "write_json", "default_workers"]
+__all__ = ["EpisodeLog", "Evaluation", "run_episode", "evaluate", "write_json", "write_atomic",
+           "default_workers"]
 
 
 # ---------------------------------------------------------------- one episode
@@ -260,7 +261,12 @@ def _progress(total: int, desc: str, enabled: bool):
 
 # ---------------------------------------------------------------- outputs
 def write_json(path: Path, data: Any, indent: int | None = 2) -> Path:
-    """Write ``data`` as JSON atomically: a temporary file in the same folder, then ``os.replace``."""
+    """Write ``data`` as JSON atomically (:func:`write_atomic`)."""
+    return write_atomic(path, json.dumps(data, indent=indent))
+
+
+def write_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` atomically: a temporary file in the same folder, then ``os.replace``."""
     import os
     import tempfile
 
@@ -269,7 +275,7 @@ def write_json(path: Path, data: Any, indent: int | None = 2) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "w") as f:
-            json.dump(data, f, indent=indent)
+            f.write(text)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -8,7 +8,11 @@ observations are normalized), ``evaluations.npz``, ``config.yml`` (the merged
 hyperparameters) and ``args.yml``. ``obs_frame: heading`` in the hyperparameters
 wraps every env in :class:`skygrip_env.HeadingFrame` and ``fine_features: true``
 (``obs_mode="state"`` only) appends :class:`skygrip_env.FineFeatures` after it (the
-saved policy applies the same transforms when evaluate.py loads it). The evaluation
+saved policy applies the same transforms when evaluate.py loads it). ``curriculum:
+{start, step, success, episodes}`` starts the training envs at ``start_spread=start``
+and widens it as their episodes succeed
+(:class:`skygrip_agents.callbacks.StartSpreadCurriculum`, ``RUN/curriculum.yml``);
+evaluation always scores the full task. The evaluation
 episodes during training start from seed ``seed + 10_000``, below the report seeds
 (100,000 up).
 """
@@ -36,7 +40,7 @@ EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_
 REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")  # CheckpointCallback's file names
 _RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
-             "obs_frame", "fine_features", "select_checkpoint")
+             "obs_frame", "fine_features", "select_checkpoint", "curriculum")
 
 
 def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> dict[str, Any]:
@@ -133,15 +137,22 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     the run's total timesteps, in the same folder. ``record`` is written to
     ``args.yml`` (train.py passes its command line), else this call's arguments.
     Writes TensorBoard logs (``tb/``), ``checkpoints/`` and ``timing.yml`` (wall
-    seconds, env steps, env steps/s). A recipe with ``select_checkpoint: {episodes: N, seed: S}``
-    then picks the model on development seeds (:func:`skygrip_agents.selection.select_checkpoint`,
-    into ``RUN/selected/``). Bad settings raise :class:`skygrip_env.ConfigError`.
+    seconds, env steps, env steps/s) and, with a curriculum, ``curriculum.yml``. A recipe
+    with ``select_checkpoint: {episodes: N, seed: S}`` then picks the model on development
+    seeds (:func:`skygrip_agents.selection.select_checkpoint`, into ``RUN/selected/``).
+    Bad settings raise :class:`skygrip_env.ConfigError`.
     """
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
-    from skygrip_agents.callbacks import ProgressCallback, SaveNormalizeWithBest, SyncNormalizeEval
+    from skygrip_agents.callbacks import (
+        ProgressCallback,
+        SaveNormalizeWithBest,
+        StartSpreadCurriculum,
+        SyncNormalizeEval,
+        check_curriculum,
+    )
 
     if algo not in ALGOS:
         raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)}")
@@ -170,6 +181,10 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         params["env_kwargs"] = {**(params.get("env_kwargs") or {}), **(env_kwargs or {})}
     env_kwargs = dict(params.get("env_kwargs") or {})
     selection = _selection_of(params)  # checked before any env starts
+    curriculum = check_curriculum(params.get("curriculum"))
+    if curriculum and "start_spread" in env_kwargs:
+        raise ConfigError("a recipe with a curriculum sets start_spread itself; drop start_spread="
+                          f"{env_kwargs['start_spread']!r} from env_kwargs")
     her = her or bool(params.get("her", False))
     if her and (algo == "ppo" or env_kwargs.get("obs_mode") != "goal"):
         raise ConfigError("--her needs --algo sac|td3|tqc and --env-kwargs obs_mode=goal")
@@ -223,6 +238,8 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     ]
     if checkpoint is not None:
         callbacks[0].continue_from(run / "evaluations.npz")
+    if curriculum:
+        callbacks.append(StartSpreadCurriculum(env, **curriculum, path=run / "curriculum.yml"))
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
     import torch

@@ -97,6 +97,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     _P("closing_reward", 0.0, "0-100", "weight of the dense reward's closing-speed barrier (0: off)",
        _range(0.0, 100.0)),
     _P("terminate_on_success", True, "bool", "end the episode when the hold completes", check_bool),
+    _P("start_spread", 1.0, "0-1", "width of the start distribution (1: the task's; 0: at the target; "
+       "a curriculum's handle, set_start_spread)", _range(0.0, 1.0)),
     _P("wind_speed", None, "0-5 m/s", "mean wind, random horizontal heading", _range(0.0, 5.0)),
     _P("gust_std", None, "0-3 m/s", "Ornstein-Uhlenbeck gust std", _range(0.0, 3.0)),
     _P("gust_time_constant", 1.0, "0.05-60 s", "gust correlation time", _range(0.05, 60.0)),

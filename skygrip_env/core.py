@@ -22,7 +22,7 @@ from skygrip_env.actuation import FlightStack
 from skygrip_env.camera import DepthCamera
 from skygrip_env.config import ACTION_MODES, OBS_MODES, RENDER_MODES  # noqa: F401  (re-exported)
 from skygrip_env.episode import EpisodeStart, FlowerPose
-from skygrip_env.errors import ActionError
+from skygrip_env.errors import ActionError, check_range
 from skygrip_env.faults import Faults, FaultSettings
 from skygrip_env.geometry import head_clearance, plate_clearance, yaw_of_quat
 from skygrip_env.observation import ACTION_DIM, StateObserver, state_bounds
@@ -58,6 +58,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         success_threshold: float = 0.05,
         hold_time: float | None = None,
         terminate_on_success: bool = True,
+        start_spread: float = 1.0,
         clearance_reward: float = 0.0,
         facing_reward: float = 0.0,
         approach_reward: float = 0.0,
@@ -93,6 +94,7 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
         self.success_threshold = float(success_threshold)
         self.hold_time = float(args["hold_time"])
         self.terminate_on_success = bool(terminate_on_success)
+        self.start_spread = float(start_spread)
         self.clearance_reward = float(clearance_reward)
         self.facing_reward = float(facing_reward)
         self.approach_reward = float(approach_reward)
@@ -165,6 +167,14 @@ class SkyGripEnv(SceneControl, gym.Env, EzPickle):
             goal = spaces.Box(-10.0, 10.0, (3,), dtype=np.float32)
             self.observation_space = spaces.Dict(
                 {"observation": state_space, "achieved_goal": goal, "desired_goal": goal})
+
+    def set_start_spread(self, start_spread: float) -> None:
+        """Set ``start_spread`` (0-1) for the following resets: a curriculum's handle.
+
+        Through wrappers and vector envs: ``env.get_wrapper_attr("set_start_spread")(s)``,
+        ``vec_env.env_method("set_start_spread", s)``. Raises ConfigError outside 0-1.
+        """
+        self.start_spread = float(check_range("start_spread", start_spread, 0.0, 1.0))
 
     # ------------------------------------------------------------------ task hooks
     def _sample_episode(self, rng: np.random.Generator) -> EpisodeStart:

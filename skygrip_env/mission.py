@@ -31,6 +31,8 @@ _SLOT_LOW = np.array([-10.0] * 3 + [-1.0] * 3 + [0.0, 0.0], dtype=np.float32)
 _SLOT_HIGH = np.array([10.0] * 3 + [1.0] * 3 + [1.0, 1.0], dtype=np.float32)
 #: Episode time limit: MISSION_BASE_TIME + time_per_flower * num_flowers seconds.
 MISSION_BASE_TIME = 20.0  # s
+_NO_SPREAD = ("start_spread applies to the one-flower tasks (SkyGrip-Hover/Approach/Align-v0); "
+              "a mission starts on its home pad")
 _BENCH_AWAY = np.array([0.0, 0.0, -20.0])  # m, where the benches go for layout="random"
 
 
@@ -140,6 +142,8 @@ class PollinateEnv(SkyGripEnv):
         if obs_mode == "goal":
             raise ConfigError('obs_mode="goal" does not apply to SkyGrip-Pollinate-v0 (one goal per '
                               'episode); use "state" or "rgbd"')
+        if check_range("start_spread", kwargs.get("start_spread", 1.0), 0.0, 1.0) != 1.0:
+            raise ConfigError(_NO_SPREAD)
         self._targets_n, self._distractors_n = int(targets), int(distractors)
         super().__init__(obs_mode=obs_mode, num_flowers=1, **kwargs)
         self.num_flowers = self._targets_n
@@ -160,6 +164,10 @@ class PollinateEnv(SkyGripEnv):
         self._order: list[int] = []
         self._current = 0
         self._just_done = 0
+
+    def set_start_spread(self, start_spread: float) -> None:
+        """Not for a mission (it starts on its pad): raises ConfigError."""
+        raise ConfigError(_NO_SPREAD)
 
     # ------------------------------------------------------------------ scene
     def _scene_flowers(self) -> int:

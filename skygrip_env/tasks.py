@@ -24,6 +24,8 @@ START_REGION = (2.4, 2.25)
 HEAD_RADIUS_RANGE = (scene.HEAD_RADIUS_MIN, scene.HEAD_RADIUS_MAX)  # m (head diameter 0.15-0.30 m)
 DISC_HEIGHT_RANGE = (0.9, 1.7)  # m
 MIN_FLOWER_SPACING = 1.2  # m between disc centres (horizontal)
+#: Approach's start distance from the disc centre at ``start_spread=0`` (m): 0.2 m behind the standoff.
+APPROACH_NEAR = 0.4
 
 
 def _sample_flower(rng: np.random.Generator, avoid: list[np.ndarray], spacing: float) -> FlowerPose:
@@ -199,6 +201,8 @@ class HoverEnv(SkyGripEnv):
     ## Starting state
 
     As above, arm at rest (q = 0) and rotors spun up to hover thrust.
+    ``start_spread`` (0-1, default 1) scales the position, tilt, yaw and velocity
+    perturbations: 0 starts at rest on the standoff, level.
     """
 
     task_defaults = {**SkyGripEnv.task_defaults, "wind_speed": 0.0, "gust_std": 0.3, "hold_time": 2.0}
@@ -206,16 +210,17 @@ class HoverEnv(SkyGripEnv):
     def _sample_episode(self, rng: np.random.Generator) -> EpisodeStart:
         flowers = [_sample_flower(rng, [HOVER_TARGET], 1.3)]
         flowers += _distractors(rng, self.num_flowers - 1, [HOVER_TARGET, flowers[0].disc_center])
-        yaw = float(rng.uniform(-0.3, 0.3))
-        roll, pitch = rng.uniform(-math.radians(10), math.radians(10), 2)
-        offset = rng.uniform(-1.0, 1.0, 3) * (0.3, 0.3, 0.2)
+        s = self.start_spread  # the same draws at any spread; 1 keeps them bit for bit
+        yaw = s * float(rng.uniform(-0.3, 0.3))
+        roll, pitch = s * rng.uniform(-math.radians(10), math.radians(10), 2)
+        offset = s * (rng.uniform(-1.0, 1.0, 3) * (0.3, 0.3, 0.2))
         return EpisodeStart(
             flowers=tuple(flowers),
             target_pos=HOVER_TARGET.copy(),
             target_normal=HOVER_NORMAL.copy(),
             uav_pos=standoff_uav_pos(HOVER_TARGET, 0.0) + offset,
             uav_quat=yaw_quat(yaw, roll, pitch),
-            uav_vel=rng.uniform(-0.3, 0.3, 3),
+            uav_vel=s * rng.uniform(-0.3, 0.3, 3),
         )
 
 
@@ -237,23 +242,28 @@ class ApproachEnv(SkyGripEnv):
     ## Starting state
 
     At rest (small velocity noise +-0.05 m/s), level, arm at q = 0.
+    ``start_spread`` (0-1, default 1) narrows the start toward the flower: distance
+    ``s * U(1, 4) + (1 - s) * 0.4`` m, heading and yaw spreads times ``s``, height
+    blended toward the standoff's; 0 starts 0.4 m in front, facing the flower.
     """
 
     def _sample_episode(self, rng: np.random.Generator) -> EpisodeStart:
+        s = self.start_spread  # the same draws at any spread; 1 keeps them bit for bit
         for _ in range(10000):
             flower = _sample_flower(rng, [], 0.0)
             n = flower.normal
-            distance = rng.uniform(1.0, 4.0)
-            heading = flower.yaw + rng.uniform(-math.radians(50), math.radians(50))
+            distance = s * rng.uniform(1.0, 4.0) + (1.0 - s) * APPROACH_NEAR
+            heading = flower.yaw + s * rng.uniform(-math.radians(50), math.radians(50))
             start_xy = flower.disc_center[:2] + distance * np.array([math.cos(heading), math.sin(heading)])
             if _inside(start_xy):
                 break
         else:
             raise SkyGripError("could not sample an Approach start")
         target = pollination_point(flower.disc_center, n) + self.standoff * n
-        start = np.array([start_xy[0], start_xy[1], rng.uniform(1.0, 2.0)])
+        level = standoff_uav_pos(target, facing_yaw(n))[2]  # the body's height at the standoff
+        start = np.array([start_xy[0], start_xy[1], s * rng.uniform(1.0, 2.0) + (1.0 - s) * level])
         bearing = math.atan2(*(flower.disc_center[:2] - start_xy)[::-1])
-        yaw = bearing + rng.uniform(-math.radians(45), math.radians(45))
+        yaw = bearing + s * rng.uniform(-math.radians(45), math.radians(45))
         path = (start_xy, flower.disc_center[:2])
         extra = _distractors(rng, self.num_flowers - 1, [flower.disc_center, start], path)
         return EpisodeStart(
@@ -282,24 +292,26 @@ class AlignEnv(SkyGripEnv):
 
     ## Starting state
 
-    As above, at rest, level.
+    As above, at rest, level. ``start_spread`` (0-1, default 1) scales the residual
+    position, yaw and joint errors: 0 starts on the standoff.
     """
 
     def _sample_episode(self, rng: np.random.Generator) -> EpisodeStart:
+        s = self.start_spread  # the same draws at any spread; 1 keeps them bit for bit
         for _ in range(10000):
             flower = _sample_flower(rng, [], 0.0)
             n = flower.normal
             target = pollination_point(flower.disc_center, n) + self.standoff * n
             yaw_ideal = facing_yaw(n)
             lateral = np.array([-n[1], n[0], 0.0])
-            error = (rng.uniform(-0.02, 0.1) * n + rng.uniform(-0.1, 0.1) * lateral
-                     + np.array([0.0, 0.0, rng.uniform(-0.1, 0.1)]))
+            error = s * (rng.uniform(-0.02, 0.1) * n + rng.uniform(-0.1, 0.1) * lateral
+                         + np.array([0.0, 0.0, rng.uniform(-0.1, 0.1)]))
             uav = standoff_uav_pos(target, yaw_ideal) + error
             if _inside(uav[:2]):
                 break
         else:
             raise SkyGripError("could not sample an Align start")
-        yaw = yaw_ideal + rng.uniform(-math.radians(5), math.radians(5))
+        yaw = yaw_ideal + s * rng.uniform(-math.radians(5), math.radians(5))
         extra = _distractors(rng, self.num_flowers - 1, [flower.disc_center, uav])
         return EpisodeStart(
             flowers=(flower, *extra),
@@ -307,5 +319,5 @@ class AlignEnv(SkyGripEnv):
             target_normal=n,
             uav_pos=uav,
             uav_quat=yaw_quat(yaw),
-            arm_q=rng.uniform(-0.1, 0.1, 2),
+            arm_q=s * rng.uniform(-0.1, 0.1, 2),
         )

@@ -61,6 +61,8 @@ def test_out_of_range_actions_are_clipped(env_id, make_env):
         ({"depth_missing_prob": 1.0}, "depth_missing_prob"),
         ({"render_shadows": "yes"}, "render_shadows"),
         ({"terminate_on_success": 1}, "terminate_on_success"),
+        ({"start_spread": 1.5}, "start_spread"),
+        ({"start_spread": -0.1}, "start_spread"),
         ({"wind_sped": 1.0}, "wind_sped"),
         ({"frame_skip": 5}, "frame_skip"),
     ],
