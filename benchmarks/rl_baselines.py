@@ -44,14 +44,16 @@ from skygrip_agents.evaluation import default_workers, evaluate, write_json  # n
 from skygrip_env import ConfigError  # noqa: E402
 
 #: The recipes of the RL table: (algorithm, env id), trained from scratch with hyperparams/<algo>.yml.
-#: ``<algo>_her`` is ``<algo>`` with ``hyperparams/<algo>_her.yml`` (HER on ``obs_mode=goal``).
+#: ``<algo>_her`` is ``<algo>`` with ``hyperparams/<algo>_her.yml`` (HER on ``obs_mode=goal``);
+#: ``<algo>_curriculum`` with ``hyperparams/<algo>_curriculum.yml`` (a start-spread curriculum).
 RECIPES: tuple[tuple[str, str], ...] = (
     ("ppo", "SkyGrip-Hover-v0"), ("sac", "SkyGrip-Hover-v0"), ("td3", "SkyGrip-Hover-v0"),
     ("tqc", "SkyGrip-Hover-v0"), ("tqc_her", "SkyGrip-Hover-v0"),
     ("ppo", "SkyGrip-Align-v0"), ("sac", "SkyGrip-Align-v0"), ("td3", "SkyGrip-Align-v0"),
     ("tqc", "SkyGrip-Align-v0"),
-    ("ppo", "SkyGrip-Approach-v0"), ("sac", "SkyGrip-Approach-v0"),
+    ("ppo", "SkyGrip-Approach-v0"), ("ppo_curriculum", "SkyGrip-Approach-v0"), ("sac", "SkyGrip-Approach-v0"),
 )
+CURRICULUM_SUFFIX = "_curriculum"
 #: The env arguments a policy depends on; evaluation keeps them from the training env_kwargs.
 INTERFACE_KWARGS = ("obs_mode", "action_mode", "control_rate", "physics_rate", "image_width", "image_height")
 REPORT_SEED = 100_000  # the first report seed: no training run or tuning uses 100000 up
@@ -87,7 +89,9 @@ def _run_number(run: Path) -> int:
 
 
 def split_recipe_algo(algo: str) -> tuple[str, bool]:
-    """(the SB3 algorithm, HER or not) of a recipe's algo name: ``tqc_her`` -> ("tqc", True)."""
+    """(the SB3 algorithm, HER or not) of a recipe's algo name: ``tqc_her`` -> ("tqc", True),
+    ``ppo_curriculum`` -> ("ppo", False)."""
+    algo = algo.removesuffix(CURRICULUM_SUFFIX)
     base, her = (algo[:-4], True) if algo.endswith("_her") else (algo, False)
     return base, her
 
@@ -106,6 +110,8 @@ def find_run(runs_dir: Path, algo: str, env_id: str, seed: int, timesteps: int |
             continue
         config = _read_yaml(args_file.parent / "config.yml")
         if bool(config.get("her", False) or args.get("her", False)) != her:
+            continue
+        if bool(config.get("curriculum")) != algo.endswith(CURRICULUM_SUFFIX):
             continue
         if timesteps is not None and config.get("total_timesteps") != timesteps:
             continue
@@ -240,7 +246,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             for algo, env_id in recipes:
                 if split_recipe_algo(algo)[0] not in training.ALGOS:
                     raise ConfigError(f"--recipes {algo}:{env_id}: algo {algo!r} is not one of "
-                                      f"{', '.join(training.ALGOS)} (or <algo>_her)")
+                                      f"{', '.join(training.ALGOS)} (or <algo>_her, <algo>_curriculum)")
                 if not (training.HYPERPARAMS / f"{algo}.yml").is_file():
                     raise ConfigError(f"--recipes {algo}:{env_id}: no {training.HYPERPARAMS / algo}.yml")
         report = {"meta": {"recipes": [f"{a}:{e}" for a, e in recipes], "seeds": args.seeds,

@@ -89,7 +89,7 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
 
 def _recipe_label(run: Path) -> str:
     """", heading frame, fine features, 400k steps" from the run's config.yml (empty without one; also
-    HER and the clearance, facing, approach and closing rewards): runs of one algorithm under
+    HER, the clearance, facing, approach and closing rewards and a curriculum): runs of one algorithm under
     different recipes are different lines, not seeds of one."""
     import yaml
 
@@ -107,6 +107,7 @@ def _recipe_label(run: Path) -> str:
     for key in ("clearance_reward", "facing_reward", "approach_reward", "closing_reward"):
         weight = env_kwargs.get(key)
         label += f", {key.replace('_', ' ')} {float(weight):g}" if weight else ""
+    label += ", curriculum" if config.get("curriculum") else ""
     steps = config.get("total_timesteps")
     return label + (f", {int(steps) / 1e3:g}k steps" if steps else "")
 

@@ -87,7 +87,7 @@ def test_cli_errors_are_one_line(tmp_path, make, message):
 
 def test_recipes_are_separate_lines(tmp_path):
     """Runs of one algorithm with another frame, fine features, HER, clearance, facing or closing
-    reward or budget are not seeds of one line."""
+    reward, curriculum or budget are not seeds of one line."""
     runs = tmp_path / "runs"
     env = "SkyGrip-Approach-v0"
     recipes = [{"obs_frame": "heading", "total_timesteps": 1000},
@@ -100,6 +100,9 @@ def test_recipes_are_separate_lines(tmp_path):
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
                 "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0}},
                {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
+                "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0, "closing_reward": 20.0}},
+               {"obs_frame": "heading", "fine_features": True, "total_timesteps": 1000,
+                "curriculum": {"start": 0.2, "step": 0.2, "success": 0.6, "episodes": 40},
                 "env_kwargs": {"facing_reward": 1.0, "approach_reward": 1.0, "closing_reward": 20.0}}]
     for n, config in enumerate(recipes, start=1):
         run = _fake_run(runs, "ppo", env, n, seed=n, success=[[0, 1], [1, 1]])
@@ -115,4 +118,6 @@ def test_recipes_are_separate_lines(tmp_path):
                      "ppo, heading frame, fine features, facing reward 1, approach reward 1, 1k steps": [6],
                      "ppo, heading frame, fine features, facing reward 1, approach reward 1, "
                      "closing reward 20, 1k steps": [7],
+                     "ppo, heading frame, fine features, facing reward 1, approach reward 1, "
+                     "closing reward 20, curriculum, 1k steps": [8],
                      "tqc, HER, 1k steps": [0]}

@@ -28,6 +28,7 @@ def test_recipe_names():
     assert rl_baselines.parse_recipe("TQC_HER:SkyGrip-Hover-v0") == ("tqc_her", "SkyGrip-Hover-v0")
     assert rl_baselines.split_recipe_algo("tqc_her") == ("tqc", True)
     assert rl_baselines.split_recipe_algo("sac") == ("sac", False)
+    assert rl_baselines.split_recipe_algo("ppo_curriculum") == ("ppo", False)
     with pytest.raises(ConfigError, match="not ALGO:ENV"):
         rl_baselines.parse_recipe("ppo")
     with pytest.raises(ConfigError, match="env 'SkyGrip-Nope-v0' is unknown"):
@@ -46,10 +47,12 @@ def test_find_run_takes_the_newest_matching_folder(tmp_path):
     longer = _run(tmp_path, "ppo", env, 4, seed=0, total_timesteps=5000)
     plain = _run(tmp_path, "tqc", env, 1, seed=0)
     her = _run(tmp_path, "tqc", env, 2, seed=0, her=True)
+    curriculum = _run(tmp_path, "ppo", env, 5, seed=0, curriculum={"start": 0.2})
     assert rl_baselines.find_run(tmp_path, "ppo", env, 0, timesteps=1000) == newest
     assert rl_baselines.find_run(tmp_path, "ppo", env, 0) == longer
     assert rl_baselines.find_run(tmp_path, "tqc", env, 0) == plain
     assert rl_baselines.find_run(tmp_path, "tqc_her", env, 0) == her
+    assert rl_baselines.find_run(tmp_path, "ppo_curriculum", env, 0) == curriculum  # and not for "ppo"
     with pytest.raises(ConfigError, match=r"seed 2.*seeds found: 0, 1"):
         rl_baselines.find_run(tmp_path, "ppo", env, 2)
 
