@@ -122,7 +122,7 @@ class PollinateEnv(SkyGripEnv):
     | time_per_flower | 20.0    | 5-120 s            | episode time limit = 20 s + this * num_flowers |
     | obs_mode        | "state" | "state", "rgbd"    | observation type ("goal" does not apply) |
 
-    and every argument of the one-flower tasks (their tables; defaults as in
+    and every argument of the one-flower tasks but ``start_spread`` (their tables; defaults as in
     SkyGrip-Approach-v0: wind 0.5 m/s, gusts 0.25 m/s, ``hold_time`` 1 s). Unknown or
     invalid arguments raise ``skygrip_env.ConfigError`` naming the parameter.
 
