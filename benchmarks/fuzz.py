@@ -5,8 +5,8 @@
 For every env id x action mode it plays ``--steps`` uniformly random actions
 (plus, one step in 50, an action at the box's corners), resetting on episode end
 with a fresh env every 20 episodes whose kwargs are drawn from their valid ranges
-(wind, gusts, sensor noise, faults, rates). It counts exceptions and non-finite
-observations, rewards or info values, prints a table and writes JSON.
+(wind, gusts, sensor noise, faults, rates; the one-flower tasks' start spread). It counts
+exceptions and non-finite observations, rewards or info values, prints a table and writes JSON.
 """
 
 from __future__ import annotations
@@ -30,10 +30,12 @@ import skygrip_env  # noqa: E402
 ACTION_MODES = ("rates", "velocity", "motors")
 
 
-def random_kwargs(rng: np.random.Generator, action_mode: str) -> dict:
-    """Env kwargs drawn from their documented valid ranges (state observations)."""
+def random_kwargs(rng: np.random.Generator, action_mode: str, env_id: str | None = None) -> dict:
+    """Env kwargs drawn from their documented valid ranges (state observations); a one-flower
+    task's also draw ``start_spread``."""
     physics = float(rng.choice([250.0, 500.0, 1000.0]))
-    return dict(
+    spread = {"start_spread": float(rng.uniform(0.0, 1.0))} if env_id in skygrip_env.TASK_IDS else {}
+    return spread | dict(
         action_mode=action_mode, physics_rate=physics, control_rate=physics / float(rng.choice([5, 10, 20])),
         wind_speed=rng.uniform(0.0, 5.0), gust_std=rng.uniform(0.0, 3.0),
         gust_time_constant=rng.uniform(0.05, 60.0), state_noise_std=rng.uniform(0.0, 0.5) ** 2,
@@ -63,7 +65,7 @@ def fuzz(env_id: str, action_mode: str, steps: int, seed: int) -> dict:
         if env is None or counts["episodes"] % 20 == 0:
             if env is not None:
                 env.close()
-            env = gym.make(env_id, **random_kwargs(rng, action_mode))
+            env = gym.make(env_id, **random_kwargs(rng, action_mode, env_id))
             counts["envs"] += 1
         try:
             obs, _ = env.reset(seed=int(rng.integers(0, 2**31)))
