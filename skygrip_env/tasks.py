@@ -202,7 +202,7 @@ class HoverEnv(SkyGripEnv):
 
     As above, arm at rest (q = 0) and rotors spun up to hover thrust.
     ``start_spread`` (0-1, default 1) scales the position, tilt, yaw and velocity
-    perturbations: 0 starts at rest on the standoff, level.
+    perturbations: 0 starts at rest, level, with the end-effector on the target.
     """
 
     task_defaults = {**SkyGripEnv.task_defaults, "wind_speed": 0.0, "gust_std": 0.3, "hold_time": 2.0}
