@@ -122,7 +122,7 @@ class ProgressCallback(BaseCallback):
 
 
 class StartSpreadCurriculum(BaseCallback):
-    """Widen the training envs' ``start_spread`` as their episodes succeed.
+    """Widen the training envs' (the model's vector env's) ``start_spread`` as their episodes succeed.
 
     The training envs start at ``start``; once ``episodes`` training episodes begun at
     the current spread have ended and at least ``success`` of them succeeded
@@ -136,10 +136,9 @@ class StartSpreadCurriculum(BaseCallback):
     change), which a resumed run reads back.
     """
 
-    def __init__(self, vec_env, start: float, step: float, success: float, episodes: int,
+    def __init__(self, start: float, step: float, success: float, episodes: int,
                  path: Path | None = None) -> None:
         super().__init__()
-        self._vec_env = vec_env
         self.spread, self._step, self._success, self._episodes = float(start), step, success, episodes
         self._path = Path(path) if path is not None else None
         self.history: list[dict] = []
@@ -153,9 +152,9 @@ class StartSpreadCurriculum(BaseCallback):
             self.history = list(saved.get("history", []))
 
     def _on_training_start(self) -> None:
-        self._vec_env.env_method("set_start_spread", self.spread)
+        self.training_env.env_method("set_start_spread", self.spread)
         # Every env resets at learn()'s start, after this: its first episode has this spread.
-        self._started = [self.spread] * self._vec_env.num_envs
+        self._started = [self.spread] * self.training_env.num_envs
         if not self.history:
             self._record()
 
@@ -171,7 +170,7 @@ class StartSpreadCurriculum(BaseCallback):
             self.logger.record("curriculum/success_rate", rate)
             if rate >= self._success and self.spread < 1.0:
                 self.spread = min(1.0, round(self.spread + self._step, 6))
-                self._vec_env.env_method("set_start_spread", self.spread)
+                self.training_env.env_method("set_start_spread", self.spread)
                 self._record(rate)
             self._outcomes = []
         self.logger.record("curriculum/start_spread", self.spread)

@@ -239,7 +239,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if checkpoint is not None:
         callbacks[0].continue_from(run / "evaluations.npz")
     if curriculum:
-        callbacks.append(StartSpreadCurriculum(env, **curriculum, path=run / "curriculum.yml"))
+        callbacks.append(StartSpreadCurriculum(**curriculum, path=run / "curriculum.yml"))
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
     import torch

@@ -142,10 +142,10 @@ class PollinateEnv(SkyGripEnv):
         if obs_mode == "goal":
             raise ConfigError('obs_mode="goal" does not apply to SkyGrip-Pollinate-v0 (one goal per '
                               'episode); use "state" or "rgbd"')
-        if check_range("start_spread", kwargs.get("start_spread", 1.0), 0.0, 1.0) != 1.0:
-            raise ConfigError(_NO_SPREAD)
         self._targets_n, self._distractors_n = int(targets), int(distractors)
         super().__init__(obs_mode=obs_mode, num_flowers=1, **kwargs)
+        if self.start_spread != 1.0:  # validated by the base class
+            raise ConfigError(_NO_SPREAD)
         self.num_flowers = self._targets_n
         self.num_distractors = self._distractors_n
         # Pickle with the mission's own arguments (the base class recorded only its own).

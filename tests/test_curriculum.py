@@ -107,7 +107,7 @@ def _driven_callback(tmp_path: Path, **settings):
     vec = make_vec_env("SkyGrip-Hover-v0", n_envs=2, seed=0)
     model = PPO("MlpPolicy", vec, n_steps=8, batch_size=8, device="cpu")
     model.set_logger(Logger(folder=None, output_formats=[]))
-    callback = StartSpreadCurriculum(vec, path=tmp_path / "curriculum.yml", **settings)
+    callback = StartSpreadCurriculum(path=tmp_path / "curriculum.yml", **settings)
     callback.init_callback(model)
     callback.on_training_start({}, {})
 
