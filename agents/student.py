@@ -92,6 +92,16 @@ REFLEX_STEPS, REFLEX_CLIMB_RATE = 25, 1.0
 REFLEX_TIME_TO_CONTACT = 0.15
 #: m, the largest ``clearance_reflex`` a student may carry.
 MAX_CLEARANCE_REFLEX = 0.1
+#: m, the track check (StudentAgent with ``track_check``) brakes when depth sees something
+#: within TRACK_CHECK_NEAR of the plate while the track puts the target TRACK_CHECK_GAP farther
+#: than that; when the track's target is in view within TRACK_CHECK_RANGE of the camera and
+#: the depth there (the nearest return of a 7 x 7 patch) lies TRACK_CHECK_BEYOND behind it;
+#: or when the track's target is within TRACK_CHECK_UNSEEN of the end-effector but out of view.
+TRACK_CHECK_NEAR, TRACK_CHECK_GAP, TRACK_CHECK_RANGE, TRACK_CHECK_BEYOND = 0.3, 0.25, 0.5, 0.25
+TRACK_CHECK_UNSEEN = 0.2
+#: agent steps (0.5 s at 50 Hz), 1/s and m/s^2: the track check's level brake, restarted by
+#: every frame that fails the check (:func:`brake_action`).
+BRAKE_STEPS, _BRAKE_GAIN, _BRAKE_MAX_ACCEL = 25, 4.0, 3.0
 _REFLEX_CLIMB_GAIN, _REFLEX_MAX_CLIMB_ACCEL = 10.0, 10.0  # 1/s, m/s^2
 _SCAN_LEVEL_GAIN = 8.0  # 1/s, body rate per radian between body z and the wanted thrust axis
 _SCAN_DRIFT_GAIN = 1.5  # 1/s, horizontal acceleration per m/s of drift
@@ -255,7 +265,15 @@ class StudentAgent:
     ``clearance_reflex`` (m) makes it climb, level, for :data:`REFLEX_STEPS` steps
     (:func:`escape_action`) when its depth image shows something within that distance of the
     end-effector plate, or closing on it within :data:`REFLEX_TIME_TO_CONTACT`
-    (:func:`plate_clearance`).
+    (:func:`plate_clearance`). ``track_check`` (a track-keeping student) makes it brake, level
+    (:func:`brake_action`), for :data:`BRAKE_STEPS` steps whenever its depth image contradicts
+    its track: something within :data:`TRACK_CHECK_NEAR` of the plate while the track puts
+    the target :data:`TRACK_CHECK_GAP` farther; the track's target in view within
+    :data:`TRACK_CHECK_RANGE` of the camera with the depth there :data:`TRACK_CHECK_BEYOND`
+    behind it (the camera sees past the flower); or the track's target within
+    :data:`TRACK_CHECK_UNSEEN` of the end-effector but outside the image (a flower that near
+    is in view when the track is right). Once the track is wrong, control would fly the vehicle
+    into whatever is really there; braking trades the episode for the flower's safety.
 
     Loaded from a file (evaluation), it sets torch to one thread in its process: the
     per-step cost is quoted on one core, and evaluate.py's workers each take a core.
@@ -275,6 +293,10 @@ class StudentAgent:
         if not 0.0 <= self.clearance_reflex <= MAX_CLEARANCE_REFLEX:
             raise ConfigError(f"clearance_reflex={self.clearance_reflex} must be within "
                               f"[0, {MAX_CLEARANCE_REFLEX}] m")
+        check = self.settings.get("track_check", False)
+        if not isinstance(check, bool):
+            raise ConfigError(f"track_check={check!r} must be true or false")
+        self.track_check = self.track and check
         self._torch = torch
         self.reset()
 
@@ -283,6 +305,7 @@ class StudentAgent:
         self._sightings = 0
         self._escape = 0  # steps of the clearance reflex's climb left
         self._clearance: float | None = None  # m, the plate's depth clearance at the last step
+        self._brake = 0  # steps of the track check's brake left
 
     def act(self, obs) -> np.ndarray:
         rgb, depth, state = preprocess(obs)
@@ -295,19 +318,23 @@ class StudentAgent:
                 if self.scan and self._position is None:  # not seen yet: look around
                     return scan_action(obs["state"])
                 target = t.as_tensor(tracked)[None]
-            if self.clearance_reflex and self._reflex(obs["depth"]):  # something is at the plate
+            needed = self.clearance_reflex or self.track_check
+            clearance = plate_clearance(obs["depth"]) if needed else math.inf
+            if self.clearance_reflex and self._reflex(clearance):  # something is at the plate
                 return escape_action(obs["state"])
+            if self.track_check and self._position is not None \
+                    and self._contradicted(obs, target[0].numpy(), clearance):
+                return brake_action(obs["state"])
             if self.hold_margin:
                 target = t.as_tensor(aim_short(target[0].numpy(), self.hold_margin))[None]
             action = self.policy.control(batch[2], target)
         return action[0].numpy()
 
-    def _reflex(self, depth: np.ndarray) -> bool:
+    def _reflex(self, clearance: float) -> bool:
         """Whether the clearance reflex climbs this step: the plate is within ``clearance_reflex``
-        of what the depth image sees, or closing on it within :data:`REFLEX_TIME_TO_CONTACT`
-        (the clearance's change since the last step, at the envs' default 50 Hz); once fired,
-        it climbs for :data:`REFLEX_STEPS` steps."""
-        clearance = plate_clearance(depth)
+        of what the depth image sees (``clearance``, m: :func:`plate_clearance`), or closing on it
+        within :data:`REFLEX_TIME_TO_CONTACT` (the clearance's change since the last step, at the
+        envs' default 50 Hz); once fired, it climbs for :data:`REFLEX_STEPS` steps."""
         closing = 0.0 if self._clearance is None or not math.isfinite(clearance + self._clearance) \
             else (self._clearance - clearance) / 0.02
         self._clearance = clearance
@@ -315,6 +342,33 @@ class StudentAgent:
             self._escape = REFLEX_STEPS
         if self._escape > 0:
             self._escape -= 1
+            return True
+        return False
+
+    def _contradicted(self, obs, target: np.ndarray, clearance: float) -> bool:
+        """Whether the track check brakes this step: depth contradicts the track (``target``,
+        heading frame): the track puts the flower farther than something the camera sees near
+        the plate (``clearance``, m: :func:`plate_clearance`), the camera sees past where the
+        track puts it, or the track puts it near but out of view (:data:`TRACK_CHECK_NEAR`);
+        once fired, it brakes for :data:`BRAKE_STEPS` steps."""
+        depth = np.asarray(obs["depth"], dtype=np.float32)
+        depth = depth[..., 0] if depth.ndim == 3 else depth
+        distance = float(np.linalg.norm(target[:3]))
+        fired = clearance < TRACK_CHECK_NEAR and distance - clearance > TRACK_CHECK_GAP
+        if not fired:
+            state = np.asarray(obs["state"], dtype=float)
+            height, width = depth.shape
+            u, v, z = project(self._position, state, spec.camera_intrinsics(width, height))
+            seen = z > 0.02 and 0 <= u < width and 0 <= v < height
+            if seen and z < TRACK_CHECK_RANGE:
+                patch = depth[max(int(v) - 3, 0):int(v) + 4, max(int(u) - 3, 0):int(u) + 4]
+                returns = patch[patch > 0.0]
+                fired = returns.size > 0 and float(returns.min()) - z > TRACK_CHECK_BEYOND
+            fired = fired or (not seen and distance < TRACK_CHECK_UNSEEN)
+        if fired:
+            self._brake = BRAKE_STEPS
+        if self._brake > 0:
+            self._brake -= 1
             return True
         return False
 
@@ -367,13 +421,23 @@ def escape_action(state: np.ndarray) -> np.ndarray:
                          max_climb_accel=_REFLEX_MAX_CLIMB_ACCEL)
 
 
+def brake_action(state: np.ndarray) -> np.ndarray:
+    """The track check's rates action (hand-written): level, brake the horizontal velocity
+    (at most 3 m/s^2, so the lean that brakes swings the arm's tip little), stop any climb or
+    sink at once (as the clearance reflex's climb does), no turn, the arm held."""
+    return _level_action(state, climb_rate=0.0, yaw_rate=0.0, climb_gain=_REFLEX_CLIMB_GAIN,
+                         drift_gain=_BRAKE_GAIN, max_drift_accel=_BRAKE_MAX_ACCEL)
+
+
 def _level_action(state: np.ndarray, climb_rate: float, yaw_rate: float, climb_gain: float = _SCAN_CLIMB_GAIN,
-                  max_climb_accel: float = math.inf) -> np.ndarray:
+                  max_climb_accel: float = math.inf, drift_gain: float = _SCAN_DRIFT_GAIN,
+                  max_drift_accel: float = math.inf) -> np.ndarray:
     state = np.asarray(state, dtype=float)
     rot = quat_to_mat(state[_STATE.uav_quat])
     v = state[_STATE.uav_vel]
-    accel = np.array([-_SCAN_DRIFT_GAIN * v[0], -_SCAN_DRIFT_GAIN * v[1],
-                      min(-climb_gain * (v[2] - climb_rate), max_climb_accel)])
+    drift = -drift_gain * v[:2]
+    drift *= min(1.0, max_drift_accel / max(float(np.linalg.norm(drift)), 1e-9))
+    accel = np.array([drift[0], drift[1], min(-climb_gain * (v[2] - climb_rate), max_climb_accel)])
     wanted = accel + np.array([0.0, 0.0, spec.GRAVITY])  # the thrust direction that gives it
     rates = rot.T @ (_SCAN_LEVEL_GAIN * np.cross(rot[:, 2], wanted / np.linalg.norm(wanted)))
     thrust = spec.TOTAL_MASS * float(np.linalg.norm(wanted)) / max(float(rot[2, 2]), 0.5)

@@ -15,7 +15,8 @@ moves the target it feeds the network ``M`` out along the flower's facing normal
 that much clear of the flower (the weights are the run's; ``command.txt`` records this command too);
 ``--clearance-reflex M`` (m, 0-0.1) sets a camera-only student's ``clearance_reflex``: it climbs,
 level, when its depth image shows something within ``M`` of the end-effector plate or closing
-on it within 0.15 s (``skygrip_agents.student.StudentAgent``).
+on it within 0.15 s (``skygrip_agents.student.StudentAgent``); ``--track-check`` sets its
+``track_check``: it brakes, level, while its depth image contradicts its track of the flower.
 """
 
 from __future__ import annotations
@@ -60,7 +61,7 @@ def train_command(args: dict) -> str:
 
 
 def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = None,
-         clearance_reflex: float | None = None) -> Path:
+         clearance_reflex: float | None = None, track_check: bool = False) -> Path:
     args = yaml.safe_load((run / "args.yml").read_text())
     algo, env_id = str(args["algo"]), str(args["env"])
     has_pt = (run / "policy.pt").is_file()
@@ -70,6 +71,8 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
         if not 0.0 <= clearance_reflex <= MAX_CLEARANCE_REFLEX:
             raise ConfigError(f"--clearance-reflex={clearance_reflex} must be within "
                               f"[0, {MAX_CLEARANCE_REFLEX}] m")
+    if track_check and algo != "student":
+        raise ConfigError(f"--track-check applies to camera-only student runs; {run} is {algo}")
     if hold_margin is not None:
         if not has_pt and args.get("her"):
             raise ConfigError(f"--hold-margin applies to state observations; {run} is a HER (goal) run")
@@ -77,7 +80,9 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
             raise ConfigError(f"--hold-margin={hold_margin} must be within [0, {MAX_HOLD_MARGIN}] m")
     # settings of the shipped policy.pt beyond the run's (its weights stay the run's)
     given = {"hold_margin": hold_margin, "clearance_reflex": clearance_reflex}
-    values = {key: float(value) for key, value in given.items() if value is not None}
+    values: dict = {key: float(value) for key, value in given.items() if value is not None}
+    if track_check:
+        values["track_check"] = True
     out = POLICIES / env_id / algo
     out.mkdir(parents=True, exist_ok=True)
     if has_pt:
@@ -100,7 +105,7 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
         config.update(values)
         (out / "config.yml").write_text(yaml.safe_dump(config))
         command += "python scripts/ship_policy.py RUN" + "".join(
-            f" --{k.replace('_', '-')} {v:g}" for k, v in values.items()) + "\n"
+            f" --{k.replace('_', '-')}" + ("" if v is True else f" {v:g}") for k, v in values.items()) + "\n"
     (out / "command.txt").write_text(command)
     if result is not None:
         shutil.copyfile(result, out / "result.json")
@@ -123,11 +128,14 @@ def main(argv: list[str] | None = None) -> None:
                    help="m: the shipped BC / DAgger / student policy holds M out along the flower's normal")
     p.add_argument("--clearance-reflex", type=float, metavar="M",
                    help="m: the shipped student climbs when its depth shows something within M of the plate")
+    p.add_argument("--track-check", action="store_true",
+                   help="the shipped student brakes while its depth contradicts its track of the flower")
     args = p.parse_args(argv)
     with cli.exit_on_error():
         if not ((args.run / "best_model.zip").is_file() or (args.run / "policy.pt").is_file()):
             raise ConfigError(f"{args.run} has no best_model.zip or policy.pt")
-        print(f"wrote {ship(args.run, args.rl, args.result, args.hold_margin, args.clearance_reflex)}")
+        out = ship(args.run, args.rl, args.result, args.hold_margin, args.clearance_reflex, args.track_check)
+        print(f"wrote {out}")
 
 
 if __name__ == "__main__":

@@ -53,6 +53,8 @@ def test_hold_margin_ships_the_runs_weights_with_the_margin(tmp_path, monkeypatc
         ship_policy.ship(run, rl=False, result=None, hold_margin=0.5)
     with pytest.raises(ConfigError, match="--clearance-reflex applies to camera-only student runs"):
         ship_policy.ship(run, rl=False, result=None, clearance_reflex=0.01)
+    with pytest.raises(ConfigError, match="--track-check applies to camera-only student runs"):
+        ship_policy.ship(run, rl=False, result=None, track_check=True)
     her = tmp_path / "her"
     her.mkdir()
     (her / "args.yml").write_text(yaml.safe_dump({"algo": "sac", "env": "SkyGrip-Hover-v0", "seed": 0,
@@ -109,3 +111,29 @@ def test_sb3_agent_refuses_a_bad_hold_margin_in_its_config(tmp_path):
     (tmp_path / "config.yml").write_text(yaml.safe_dump({**config, "hold_margin": 0.3}))
     with pytest.raises(ConfigError, match=r"config.yml: hold_margin=0.3 must be within \[0, 0.05\] m"):
         SB3Agent(str(tmp_path / "model.zip"))
+
+
+def test_a_student_ships_with_the_reflex_and_the_track_check(tmp_path, monkeypatch):
+    import torch
+    import yaml
+
+    from skygrip_agents.imitation import set_settings
+    from skygrip_agents.pretrained import policy_dir
+    from skygrip_agents.student import StudentAgent
+
+    monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")
+    run = tmp_path / "run"
+    run.mkdir()
+    for name in ("policy.pt", "args.yml", "config.yml"):
+        shutil.copyfile(policy_dir("SkyGrip-Approach-v0", "student") / name, run / name)
+    set_settings(run / "policy.pt", run / "policy.pt", track_check=False)  # as the run wrote it
+    out = ship_policy.ship(run, rl=False, result=None, clearance_reflex=0.01, track_check=True)
+    agent = StudentAgent(out / "policy.pt")
+    assert agent.track_check and agent.clearance_reflex == 0.01
+    assert yaml.safe_load((out / "config.yml").read_text())["track_check"] is True
+    assert (out / "command.txt").read_text().splitlines()[-1] == (
+        "python scripts/ship_policy.py RUN --clearance-reflex 0.01 --track-check")
+    shipped, trained = (torch.load(p, weights_only=True) for p in (out / "policy.pt", run / "policy.pt"))
+    assert all(torch.equal(shipped["state_dict"][k], v) for k, v in trained["state_dict"].items())
+    plain = ship_policy.ship(run, rl=False, result=None, clearance_reflex=0.01)
+    assert not StudentAgent(plain / "policy.pt").track_check

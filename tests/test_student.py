@@ -390,3 +390,58 @@ def test_control_reads_the_track_when_the_flower_is_out_of_view(settings):
     with torch.no_grad():
         tracked = policy.control(torch.as_tensor(state)[None], seen)[0].numpy()
     np.testing.assert_allclose(agent.act(obs), tracked, atol=1e-6)  # the same pose: the track is `seen`
+
+
+def test_brake_action_stops_level_and_holds_the_height():
+    from skygrip_agents.student import brake_action
+
+    layout = state_layout("rgbd")
+    env = gym.make("SkyGrip-Hover-v0", **QUIET)
+    obs, _ = env.reset(seed=4)
+    env.unwrapped.data.qvel[:3] = (0.8, -0.3, -0.5)  # flying at 0.85 m/s, sinking at 0.5 m/s
+    start = obs[layout.uav_pos].copy()
+    for step in range(50):  # 1 s
+        obs, _, terminated, truncated, info = env.step(brake_action(obs[:layout.size]))
+        assert not (terminated or truncated), info.get("termination_reason")
+        w, x, y, z = obs[layout.uav_quat]
+        assert 1 - 2 * (x * x + y * y) > np.cos(np.radians(20 if step < 10 else 18))  # a lean of <= 3 m/s^2
+        if step == 15:
+            assert abs(obs[layout.uav_vel][2]) < 0.1  # the sink stopped within 0.3 s
+    assert np.linalg.norm(obs[layout.uav_vel]) < 0.1  # stopped
+    travel = obs[layout.uav_pos] - start
+    assert abs(travel[2]) < 0.1 and np.linalg.norm(travel[:2]) < 0.3  # v^2 / 2a ~ 0.12 m
+
+
+def test_student_track_check_brakes_when_depth_contradicts_the_track():
+    from skygrip_agents.student import BRAKE_STEPS, PLATE_DEPTH, brake_action
+
+    policy = CNNPolicy(visibility=True)
+    agent = StudentAgent(policy=policy, settings={"track_check": True})
+    plain = StudentAgent(policy=policy)
+    obs, _ = gym.make("SkyGrip-Align-v0", obs_mode="rgbd", **QUIET).reset(seed=2)
+    brake = brake_action(obs["state"])
+
+    def sees(track_ahead: float, wall: float, track_left: float = 0.0) -> dict:
+        """The track `track_ahead` m ahead (and `track_left` m left), a wall `wall` m out."""
+        policy.perceive_seen = lambda *batch: (
+            torch.tensor([[track_ahead, track_left, 0.0, -1.0, 0.0, 0.0]]), torch.tensor([5.0]))
+        return {**obs, "depth": np.full_like(obs["depth"], PLATE_DEPTH + wall)}
+
+    def acts(a: StudentAgent, track_ahead: float, wall: float, track_left: float = 0.0) -> np.ndarray:
+        a.reset()
+        return a.act(sees(track_ahead, wall, track_left))
+
+    assert not np.array_equal(acts(agent, 0.10, 0.12), brake)  # depth agrees with the track: control
+    assert not np.array_equal(acts(agent, 0.60, 0.50), brake)  # far from everything: control
+    np.testing.assert_array_equal(acts(agent, 0.50, 0.10), brake)  # something 10 cm out, the track 50 cm
+    np.testing.assert_array_equal(acts(agent, 0.10, 1.50), brake)  # the camera sees past the track
+    np.testing.assert_array_equal(acts(agent, -0.15, 1.50), brake)  # the track 15 cm off, out of view
+    assert not np.array_equal(acts(agent, -0.25, 1.50), brake)  # out of view but 25 cm off
+    assert not np.array_equal(acts(plain, 0.50, 0.10), brake)  # off unless the policy file asks for it
+    assert not np.array_equal(acts(plain, 0.10, 1.50), brake)
+    acts(agent, 0.50, 0.10)
+    for _ in range(BRAKE_STEPS - 1):  # once fired it brakes for its time, whatever it sees
+        np.testing.assert_array_equal(agent.act(sees(0.10, 0.12)), brake)
+    assert not np.array_equal(agent.act(sees(0.10, 0.12)), brake)
+    with pytest.raises(ConfigError, match="track_check='yes' must be true or false"):
+        StudentAgent(policy=policy, settings={"track_check": "yes"})
