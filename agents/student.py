@@ -125,7 +125,11 @@ def preprocess(obs) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise ConfigError(f"image of {rgb.shape[1]}x{rgb.shape[0]}: the student needs a whole multiple "
                           f"of {w}x{h} (image_size=(160, 120) by default)")
     k = rgb.shape[0] // h
-    blocks = rgb.reshape(h, k, w, k, 3).astype(np.float32).mean(axis=(1, 3))
+    sums = np.zeros((h, w, 3), np.uint32)  # the blocks' sums: exact, and faster than a float mean
+    for i in range(k):
+        for j in range(k):
+            sums += rgb[i::k, j::k]
+    blocks = sums / np.float32(k * k)
     d = depth.reshape(h, k, w, k)
     valid = (d > 0).sum(axis=(1, 3))
     mean_depth = np.where(valid > 0, d.sum(axis=(1, 3)) / np.maximum(valid, 1), 0.0)

@@ -78,6 +78,11 @@ def test_preprocess_averages_blocks_and_ignores_missing_depth():
     assert small_depth[0, 5, 5] == pytest.approx(0.5, abs=1e-3)
     depth[:2, :2] = 0.0
     assert preprocess({"rgb": rgb, "depth": depth, "state": state})[1][0, 0, 0] == 0.0  # no return at all
+    for k in (2, 3):  # every block's mean, rounded half to even, at any whole multiple
+        noise = np.random.default_rng(k).integers(0, 256, (k * h, k * w, 3), dtype=np.uint8)
+        want = np.rint(noise.reshape(h, k, w, k, 3).astype(np.float64).mean(axis=(1, 3))).astype(np.uint8)
+        got = preprocess({"rgb": noise, "depth": np.ones((k * h, k * w, 1), np.float32), "state": state})[0]
+        np.testing.assert_array_equal(got, want.transpose(2, 0, 1))
     with pytest.raises(ConfigError, match="whole multiple"):
         preprocess({"rgb": rgb[:100], "depth": depth[:100], "state": state})
     with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
