@@ -202,11 +202,12 @@ def test_shipped_student_flies_from_the_camera():
     failed = [r["seed"] for r in run.results if not r["success"]]
     assert len(HOVER_SEEDS) - len(failed) >= 9, f"pretrained:student failed on seeds {failed}"
     assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
-    # Approach (perception + the shipped BC policy, with the look-around and the clearance reflex):
-    # 84% and 3% contacts on the report seeds.
+    # Approach (perception + the shipped BC policy, with the look-around, the clearance reflex and
+    # the track check): 83% and 1% contacts on the report seeds, 10 of these 10 when shipped.
     run = evaluate("SkyGrip-Approach-v0", "pretrained:student", episodes=len(HOVER_SEEDS),
                    seed=HOVER_SEEDS[0], env_kwargs={"obs_mode": "rgbd"}, workers=1)
     failed = [r["seed"] for r in run.results if not r["success"]]
     assert len(HOVER_SEEDS) - len(failed) >= 8, f"pretrained:student (Approach) failed on seeds {failed}"
+    assert not any(r["termination_reason"] == "flower_contact" for r in run.results)
     with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
         evaluate("SkyGrip-Align-v0", "pretrained:student", episodes=1, seed=0, workers=1)

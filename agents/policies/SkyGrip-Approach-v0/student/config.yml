@@ -142,5 +142,6 @@ target_noise:
 - 0.005
 - 0.02
 track: true
+track_check: true
 track_gain: 0.2
 weight_decay: 1.0e-05
