@@ -297,10 +297,11 @@ class StudentAgent:
         if not 0.0 <= self.clearance_reflex <= MAX_CLEARANCE_REFLEX:
             raise ConfigError(f"clearance_reflex={self.clearance_reflex} must be within "
                               f"[0, {MAX_CLEARANCE_REFLEX}] m")
-        check = self.settings.get("track_check", False)
-        if not isinstance(check, bool):
-            raise ConfigError(f"track_check={check!r} must be true or false")
-        self.track_check = self.track and check
+        self.track_check = self.settings.get("track_check", False)
+        if not isinstance(self.track_check, bool):
+            raise ConfigError(f"track_check={self.track_check!r} must be true or false")
+        if self.track_check and not self.track:
+            raise ConfigError("track_check=True needs a student that keeps a track (trained with track=True)")
         self._torch = torch
         self.reset()
 

@@ -73,6 +73,11 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
                               f"[0, {MAX_CLEARANCE_REFLEX}] m")
     if track_check and algo != "student":
         raise ConfigError(f"--track-check applies to camera-only student runs; {run} is {algo}")
+    if track_check:
+        from skygrip_agents.imitation import load_policy
+
+        if not load_policy(run / "policy.pt")[1].get("track"):
+            raise ConfigError(f"--track-check needs a student that keeps a track; {run}'s does not")
     if hold_margin is not None:
         if not has_pt and args.get("her"):
             raise ConfigError(f"--hold-margin applies to state observations; {run} is a HER (goal) run")

@@ -114,12 +114,14 @@ def test_sb3_agent_refuses_a_bad_hold_margin_in_its_config(tmp_path):
 
 
 def test_a_student_ships_with_the_reflex_and_the_track_check(tmp_path, monkeypatch):
+    import pytest
     import torch
     import yaml
 
     from skygrip_agents.imitation import set_settings
     from skygrip_agents.pretrained import policy_dir
-    from skygrip_agents.student import StudentAgent
+    from skygrip_agents.student import CNNPolicy, StudentAgent
+    from skygrip_env import ConfigError
 
     monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")
     run = tmp_path / "run"
@@ -137,3 +139,8 @@ def test_a_student_ships_with_the_reflex_and_the_track_check(tmp_path, monkeypat
     assert all(torch.equal(shipped["state_dict"][k], v) for k, v in trained["state_dict"].items())
     plain = ship_policy.ship(run, rl=False, result=None, clearance_reflex=0.01)
     assert not StudentAgent(plain / "policy.pt").track_check
+    stateless = {k: v for k, v in trained["settings"].items() if k != "controller"} | {"track": False}
+    torch.save({"state_dict": CNNPolicy(int(stateless["obs_dim"]), int(stateless["act_dim"])).state_dict(),
+                "settings": stateless}, run / "policy.pt")  # a stateless student: no track to check
+    with pytest.raises(ConfigError, match="--track-check needs a student that keeps a track"):
+        ship_policy.ship(run, rl=False, result=None, track_check=True)

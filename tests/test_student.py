@@ -450,3 +450,5 @@ def test_student_track_check_brakes_when_depth_contradicts_the_track():
     assert not np.array_equal(agent.act(sees(0.10, 0.12)), brake)
     with pytest.raises(ConfigError, match="track_check='yes' must be true or false"):
         StudentAgent(policy=policy, settings={"track_check": "yes"})
+    with pytest.raises(ConfigError, match="track_check=True needs a student that keeps a track"):
+        StudentAgent(policy=CNNPolicy(visibility=False), settings={"track_check": True})
