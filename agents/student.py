@@ -327,8 +327,8 @@ class StudentAgent:
             clearance = plate_clearance(obs["depth"]) if needed else math.inf
             if self.clearance_reflex and self._reflex(clearance):  # something is at the plate
                 return escape_action(obs["state"])
-            if self.track_check and self._position is not None \
-                    and self._contradicted(obs, target[0].numpy(), clearance):
+            checked = self.track_check and self._position is not None
+            if checked and self._contradicted(obs, tracked, clearance):  # depth contradicts the track
                 return brake_action(obs["state"])
             if self.hold_margin:
                 target = t.as_tensor(aim_short(target[0].numpy(), self.hold_margin))[None]

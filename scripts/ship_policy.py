@@ -28,7 +28,7 @@ from pathlib import Path
 import yaml
 
 from skygrip_agents import cli
-from skygrip_agents.imitation import MAX_HOLD_MARGIN
+from skygrip_agents.imitation import MAX_HOLD_MARGIN, load_policy, set_settings
 from skygrip_agents.pretrained import POLICIES
 from skygrip_agents.student import MAX_CLEARANCE_REFLEX
 from skygrip_agents.training import algo_class
@@ -65,18 +65,17 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     args = yaml.safe_load((run / "args.yml").read_text())
     algo, env_id = str(args["algo"]), str(args["env"])
     has_pt = (run / "policy.pt").is_file()
+    settings = load_policy(run / "policy.pt")[1] if has_pt else {}  # it loads
     if clearance_reflex is not None:
         if algo != "student":
             raise ConfigError(f"--clearance-reflex applies to camera-only student runs; {run} is {algo}")
         if not 0.0 <= clearance_reflex <= MAX_CLEARANCE_REFLEX:
             raise ConfigError(f"--clearance-reflex={clearance_reflex} must be within "
                               f"[0, {MAX_CLEARANCE_REFLEX}] m")
-    if track_check and algo != "student":
-        raise ConfigError(f"--track-check applies to camera-only student runs; {run} is {algo}")
     if track_check:
-        from skygrip_agents.imitation import load_policy
-
-        if not load_policy(run / "policy.pt")[1].get("track"):
+        if algo != "student":
+            raise ConfigError(f"--track-check applies to camera-only student runs; {run} is {algo}")
+        if not settings.get("track"):
             raise ConfigError(f"--track-check needs a student that keeps a track; {run}'s does not")
     if hold_margin is not None:
         if not has_pt and args.get("her"):
@@ -91,9 +90,6 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     out = POLICIES / env_id / algo
     out.mkdir(parents=True, exist_ok=True)
     if has_pt:
-        from skygrip_agents.imitation import load_policy, set_settings
-
-        load_policy(run / "policy.pt")  # it loads
         if values:
             set_settings(run / "policy.pt", out / "policy.pt", **values)
         elif (run / "policy.pt").resolve() != (out / "policy.pt").resolve():
