@@ -9,14 +9,16 @@ Per control step (world frame z up, SI units):
 1. the target ``p_t`` and normal ``n``: observed, known in advance
    (``ExpertSettings.fixed_target``) or perceived;
 2. the FSM (:mod:`~skygrip_agents.fsm`) advances on inputs measured from the
-   standoff geometry (:mod:`~skygrip_agents.guidance`);
+   standoff geometry (:mod:`~skygrip_agents.guidance`) and on where MPPI's last plan
+   takes the end-effector plate (:meth:`~skygrip_agents.mppi.MPPI.plan_clearance`);
 3. guidance picks the goal for the mode (pre-standoff point, standoff, scan,
    back-off) and a rate-limited reference toward it;
 4. MPPI (:mod:`~skygrip_agents.mppi`) flies the UAV to the reference through the
    env's rates interface, its model fed the external force (wind) estimated by
    the disturbance observer (:mod:`~skygrip_agents.observer`);
 5. the arm (:mod:`~skygrip_agents.arm`) takes up the residual: IK of the target
-   from the actual pose, with an integrator against servo droop.
+   from the actual pose, with an integrator against servo droop; in RECOVER's climb
+   near the flower's face it swings aside (``ExpertSettings.escape_swing``).
 
 Settings and the per-task presets are in :mod:`~skygrip_agents.settings`.
 """
@@ -49,6 +51,10 @@ _CLIMB_RATE, _CLIMB_BRAKE, _CLIMB_GAIN, _CLIMB_DONE = 1.5, 4.0, 8.0, 0.01
 # the env's documented range) by the plate's half side and a margin.
 _ABOVE_ANY_HEAD = 0.20
 _ESCAPE_MARGIN = 0.015  # m, end-effector clearance RECOVER's climb keeps when it leans
+# m: RECOVER's climb swings the arm aside (ExpertSettings.escape_swing) while the end-effector
+# is within this of its target across the flower's normal (a head's radius, <= 0.15 m, the
+# plate's half side and a margin) and within _SWING_AXIAL of the flower's plane along it.
+_SWING_REACH, _SWING_AXIAL = 0.20, 0.08
 
 
 class ExpertAgent:
@@ -120,6 +126,8 @@ class ExpertAgent:
         if self._perception is not None:
             self._perception.reset()
         self._t = 0.0  # s since the episode began
+        self._planned_clearance = np.inf  # m, the plate's least clearance along MPPI's last plan
+        self._swing_side = 0.0  # RECOVER's arm swing: +1 / -1 toward body +y / -y, 0 none
         self._steps = 0
         self._target: Target | None = None
 
@@ -164,8 +172,11 @@ class ExpertAgent:
         arm_q, ee = state[layout.arm_q], state[layout.ee_pos]
         x = self._observe_motion(state)
         self._target = self._observe_target(obs, state) if target is None else target
-        mode = self._fsm.step(self._guidance.fsm_inputs(self._t, self._target, p, v, ee, quat))
-        self._set_barrier(mode, p, arm_q)
+        inputs = self._guidance.fsm_inputs(self._t, self._target, p, v, ee, quat)
+        if self._planned_clearance != np.inf:
+            inputs = dataclasses.replace(inputs, planned_ee_clearance=self._planned_clearance)
+        mode = self._fsm.step(inputs)
+        face = self._set_barrier(mode, p, arm_q)
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
         ref_pos, ref_vel = self._guidance.reference(mode, p, goal_pos)
         plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
@@ -174,12 +185,43 @@ class ExpertAgent:
         if climb > _CLIMB_DONE:
             self._guidance.restart_reference()  # MPPI's reference starts where the climb leaves it
         u = self._uav_command(x, plan_from, ref_pos, goal_yaw, ref_vel, climb, ee)
+        # The next step's FSM reads where this plan takes the plate (FSMConfig.min_planned_ee_clearance).
+        self._planned_clearance = np.inf if face is None else \
+            self._mppi.plan_clearance(self._target.normal, face, self.settings.planned_clearance_time)
         # The arm's setpoint, too, lands `delay` steps late: aim it from the pose the body will have.
         q_des = self._arm.command(mode, self._target, plan_from[0:3], plan_from[6:10], arm_q)
+        if climb > _CLIMB_DONE:
+            q_des = self._swing_aside(q_des, ee, quat)
+        else:
+            self._swing_side = 0.0
         self._t += self.control_dt
         self._steps += 1
         action = np.concatenate([u, q_des / _ARM_SCALE])
         return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    def _swing_aside(self, q_des: np.ndarray, ee: np.ndarray, quat: np.ndarray) -> np.ndarray:
+        """The arm's setpoint during RECOVER's climb: joint 1 at ``escape_swing`` toward the side
+        of its target the end-effector ``ee`` (m, world) is on (body y, ``quat`` wxyz), chosen
+        when it starts in front of the flower within ``_SWING_REACH`` across its normal and
+        ``_SWING_AXIAL`` along it, held until the climb ends; otherwise ``q_des`` (rad).
+
+        Both joints turn about the body's x, which faces the flower: the swing moves the plate
+        across the flower's face, not toward it, and as fast as the servos go (a few tenths of
+        a second), where the climb alone sweeps it up across the head (development seeds: a
+        plate starting 7.5 cm below the centre of a 13 cm head, 3.3 cm from its face, in a gust
+        toward it, touched 0.2 s into the climb)."""
+        target, swing = self._target, self.settings.escape_swing
+        if swing == 0.0 or target is None or self.settings.free_space_target:
+            return q_des
+        if self._swing_side == 0.0:
+            rel = ee - target.position
+            across = rel - float(np.dot(rel, target.normal)) * target.normal
+            face = target.position - self.settings.standoff * target.normal
+            axial = float(np.dot(ee - face, target.normal))
+            if float(np.linalg.norm(across)) > _SWING_REACH or axial > _SWING_AXIAL:
+                return q_des
+            self._swing_side = 1.0 if float(quat_to_mat(quat)[:, 1] @ across) >= 0.0 else -1.0
+        return np.array([self._swing_side * swing, 0.0])
 
     def fly(self, obs, ref_pos: np.ndarray, ref_vel: np.ndarray, yaw: float) -> np.ndarray:
         """Action that flies the UAV along a reference (transit between flowers), arm at rest.
@@ -189,6 +231,7 @@ class ExpertAgent:
         """
         x = self._observe_motion(self._state_of(obs))
         self._mppi.clear_barrier()
+        self._planned_clearance = np.inf
         plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
         ref_pos, ref_vel = np.asarray(ref_pos, float), np.asarray(ref_vel, float)
         u = self._uav_command(x, plan_from, ref_pos, float(yaw), ref_vel)
@@ -206,6 +249,8 @@ class ExpertAgent:
         if self._perception is not None:
             self._perception.reset()
         self._target = None
+        self._planned_clearance = np.inf
+        self._swing_side = 0.0
 
     @property
     def command_delay(self) -> int:
@@ -302,27 +347,33 @@ class ExpertAgent:
         self._mppi.applied(action[:4])
 
     # ------------------------------------------------------------------ parts
-    def _set_barrier(self, mode, p: np.ndarray, arm_q: np.ndarray) -> None:
+    def _set_barrier(self, mode, p: np.ndarray, arm_q: np.ndarray) -> np.ndarray | None:
         """MPPI learns the end-effector's place (the arm's pose now) and the flower's plane.
 
         The barriers keep the end-effector plate and the body off that plane, with
         weights that grow with the disturbance estimate (``barrier_wind``): only with a
         real flower (not Hover's free-space point), outside SEARCH, and while the UAV is
-        in front of the flower (behind it the plane means nothing).
+        in front of the flower (behind it the plane means nothing). Returns a point of the
+        plane (m, world) where it applies, else None.
         """
-        target, scale = self._target, 0.0
+        target, face = self._target, None
         if target is not None and not self.settings.free_space_target and mode != Mode.SEARCH:
-            face = target.position - self.settings.standoff * target.normal  # the flower's surface
+            surface = target.position - self.settings.standoff * target.normal  # the flower's surface
             # Above the largest head (RECOVER's climb) the plane is no obstacle: MPPI may back off.
-            if float(np.dot(p - face, target.normal)) > 0.0 and ee_above(target, p) <= _ABOVE_ANY_HEAD:
-                scale = self._guidance.wind_fade
-        if scale == 0.0:  # the same plan as a zero-weight barrier, without computing it in every rollout
+            if float(np.dot(p - surface, target.normal)) > 0.0 and ee_above(target, p) <= _ABOVE_ANY_HEAD:
+                face = surface
+        if face is None:
             self._mppi.clear_barrier()
-            return
+            return None
         tip = spec.rot_x(float(arm_q[0] + arm_q[1]))  # the plate's axes in the body frame
         axes = np.stack((tip[:, 1] * spec.PLATE_HALF_SIZE[1], tip[:, 2] * spec.PLATE_HALF_SIZE[2]))
         self._mppi.set_end_effector(spec.arm_forward_kinematics(arm_q), axes)
-        self._mppi.set_barrier(target.normal, face, scale)
+        scale = self._guidance.wind_fade
+        if scale == 0.0:  # the same plan as a zero-weight barrier, without computing it in every rollout
+            self._mppi.clear_barrier()
+        else:
+            self._mppi.set_barrier(target.normal, face, scale)
+        return face
 
     def _state_of(self, obs) -> np.ndarray:
         if isinstance(obs, dict):

@@ -31,8 +31,11 @@ one transition per call)::
   ``time_since_seen <= lost_timeout``; *lost*: not ``target_known`` or
   ``time_since_seen > lost_timeout``. The confidence threshold applies only
   on acquisition, which gives hysteresis.
-* *too close*: ``body_clearance < min_body_clearance`` or ``ee_clearance <
-  min_ee_clearance``; *clear*: both exceed their minimum by ``clearance_margin``.
+* *too close*: ``body_clearance < min_body_clearance``, ``ee_clearance <
+  min_ee_clearance`` or ``planned_ee_clearance < min_planned_ee_clearance`` (the
+  clearance the controller's plan predicts; 0, the default, turns this off); *clear*:
+  the body's and the end-effector's clearances exceed their minimum by ``clearance_margin``
+  and the planned one is not below its minimum.
 * ``hold_tol <= hold_exit_tol`` is the HOLD hysteresis band.
 * DONE means the hold was achieved (``FSMState.completed`` stays True from
   then on); the controller keeps tracking exactly as in HOLD, because the
@@ -114,6 +117,9 @@ class FSMConfig:
     hold_duration: float = 2.0  # s in HOLD before DONE
     min_body_clearance: float = 0.06  # m, UAV body to flower surface
     min_ee_clearance: float = 0.015  # m, EE to flower surface
+    # m, the least EE clearance the controller's plan predicts (FSMInputs.planned_ee_clearance)
+    # below which the machine goes to RECOVER (and stays there). 0: off.
+    min_planned_ee_clearance: float = 0.0
     clearance_margin: float = 0.03  # m, extra clearance to leave RECOVER
     search_timeout: float = 30.0  # s
     approach_timeout: float = 30.0  # s
@@ -129,8 +135,8 @@ class FSMConfig:
             "min_confidence": (0.0, 1.0),
             **dict.fromkeys(("approach_tol", "v_tol", "hold_tol", "hold_duration"), positive_finite),
             "align_heading_tol": (above(0.0), math.pi),
-            **dict.fromkeys(("lost_timeout", "min_body_clearance", "min_ee_clearance", "clearance_margin"),
-                            finite),
+            **dict.fromkeys(("lost_timeout", "min_body_clearance", "min_ee_clearance", "clearance_margin",
+                             "min_planned_ee_clearance"), finite),
             **dict.fromkeys(("search_timeout", "approach_timeout", "align_timeout", "recover_min_time"),
                             positive),
         }
@@ -166,6 +172,8 @@ class FSMInputs:
         uav_speed: UAV speed, m/s.
         body_clearance: UAV body (rotors included) to the flower surface, m.
         ee_clearance: EE to the flower surface, m.
+        planned_ee_clearance: the least EE clearance to the flower surface along the
+            controller's plan, m (inf: no plan or no flower).
         heading_error: |heading - the heading facing the flower|, rad (0 when unknown).
     """
 
@@ -178,6 +186,7 @@ class FSMInputs:
     uav_speed: float = 0.0
     body_clearance: float = math.inf
     ee_clearance: float = math.inf
+    planned_ee_clearance: float = math.inf
     heading_error: float = 0.0
 
     def __post_init__(self) -> None:
@@ -188,6 +197,8 @@ class FSMInputs:
             for name in ("time_since_seen", "ee_error", "uav_to_standoff", "uav_speed", "body_clearance",
                          "ee_clearance", "heading_error"):
                 check_range(f"FSMInputs.{name}", getattr(self, name), 0.0, math.inf)  # inf: unknown
+            # A plan may predict the end-effector behind the flower's surface: any real number.
+            check_range("FSMInputs.planned_ee_clearance", self.planned_ee_clearance, -math.inf, math.inf)
 
 
 @dataclass(frozen=True)
@@ -228,6 +239,8 @@ def _too_close(i: FSMInputs, c: FSMConfig) -> str | None:
         return f"body_clearance {i.body_clearance:.3f} m < min_body_clearance"
     if i.ee_clearance < c.min_ee_clearance:
         return f"ee_clearance {i.ee_clearance:.3f} m < min_ee_clearance"
+    if c.min_planned_ee_clearance > 0.0 and i.planned_ee_clearance < c.min_planned_ee_clearance:
+        return f"planned_ee_clearance {i.planned_ee_clearance:.3f} m < min_planned_ee_clearance"
     return None
 
 
@@ -235,6 +248,7 @@ def _clear(i: FSMInputs, c: FSMConfig) -> bool:
     return (
         i.body_clearance >= c.min_body_clearance + c.clearance_margin
         and i.ee_clearance >= c.min_ee_clearance + c.clearance_margin
+        and (c.min_planned_ee_clearance == 0.0 or i.planned_ee_clearance >= c.min_planned_ee_clearance)
     )
 
 

@@ -33,7 +33,7 @@ from skygrip_agents.validation import below, errors_as
 from skygrip_env import ConfigError, check_bool, check_int, check_range
 from skygrip_env import robot_spec as spec
 
-__all__ = ["MPPI", "MPPIConfigError", "MPPICost", "MPPISettings"]
+__all__ = ["MPPI", "MPPIConfigError", "MPPICost", "MPPISettings", "plate_clearance_along"]
 
 
 class MPPIConfigError(ConfigError):
@@ -257,6 +257,24 @@ class MPPI:
         self._goal[kern.G_NORMAL:kern.G_NORMAL + 3] = normal
         self._goal[kern.G_PLANE] = float(normal @ np.asarray(point, dtype=float))
 
+    def plan_clearance(self, normal: np.ndarray, point: np.ndarray, ahead: float = math.inf) -> float:
+        """Least distance (m) of the end-effector plate's nearest corner in front of the plane
+        through ``point`` facing ``normal`` (world), along the last solve's plan as the model
+        predicts it (:func:`plate_clearance_along`), from the state it solved from to ``ahead``
+        seconds on (at most the horizon).
+
+        The plate is where :meth:`set_end_effector` last put it; ``inf`` before the first
+        solve. The barriers need not be on: this is what the plan expects, with or without them.
+        """
+        if self._plan_index < 0:
+            return math.inf
+        if not ahead >= 0.0:
+            raise ValueError(f"plan_clearance: ahead={ahead!r} must be >= 0 s")
+        rows = None if ahead == math.inf else 1 + int(round(ahead / self.settings.timestep))
+        g = self._goal
+        axes = (g[kern.G_PLATE_Y:kern.G_PLATE_Y + 3], g[kern.G_PLATE_Z:kern.G_PLATE_Z + 3])
+        return plate_clearance_along(self._predicted, normal, point, g[kern.G_EE:kern.G_EE + 3], axes, rows)
+
     def clear_barrier(self) -> None:
         """No plane to keep clear of (the barrier terms are zero, the yaw and position weights their own)."""
         self._goal[kern.G_NORMAL:kern.G_PLANE + 1] = 0.0
@@ -372,7 +390,7 @@ class MPPI:
         self._plan_index = 0
         if s.feedback:
             self._gain = self._compute_gain(x0)
-            kern.simulate(x0, self._nominal, self._params, self._predicted)
+        kern.simulate(x0, self._nominal, self._params, self._predicted)  # feedback_command, plan_clearance
         u = self._nominal[0].copy()
         self._u_prev = u
         return u
@@ -432,3 +450,19 @@ class MPPI:
             weights[idx], first, self._nominal[0], fb.to_error_gradients(grads, x0[6:10]),
             s.temperature,
         )  # fmt: skip
+
+
+def plate_clearance_along(traj: np.ndarray, normal: np.ndarray, point: np.ndarray, ee_offset: np.ndarray,
+                          plate_axes, rows: int | None = None) -> float:
+    """Least distance (m) in front of the plane through ``point`` facing ``normal`` (world) of
+    the nearest corner of a plate at ``ee_offset`` (m, body frame) with half-side vectors
+    ``plate_axes`` (two, body frame), over the first ``rows`` (default all) rows of ``traj``
+    (T, >= 10) of model states ``[p, v, q wxyz, ...]``: ``n . (p + R r) - |n . R a_y| - |n . R a_z|``,
+    as the planner's EE barrier measures it. Negative: the corner is behind the plane."""
+    traj = np.ascontiguousarray(traj, dtype=float)
+    n = np.asarray(normal, dtype=float)
+    n = n / max(float(np.linalg.norm(n)), 1e-12)
+    a_y, a_z = (np.asarray(a, dtype=float) for a in plate_axes)
+    return float(kern.plate_clearance_min(traj, traj.shape[0] if rows is None else int(rows), n,
+                                          float(n @ np.asarray(point, dtype=float)),
+                                          np.asarray(ee_offset, dtype=float), a_y, a_z))

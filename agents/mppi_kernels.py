@@ -512,3 +512,21 @@ def simulate(x0, plan, prm, traj):
     traj[0] = x0
     for t in range(plan.shape[0]):
         step_array(traj[t], plan[t], prm, traj[t + 1])
+
+
+@njit(cache=True, fastmath=True, error_model="numpy")
+def plate_clearance_min(traj, rows, normal, plane, ee, plate_y, plate_z):
+    """Least ``n . p + (R^T n) . ee - |(R^T n) . plate_y| - |(R^T n) . plate_z| - plane`` over the
+    first ``rows`` rows of ``traj`` (T, >= 10: position, velocity, quaternion wxyz): how far the
+    nearest corner of the plate (``ee``, half sides ``plate_y`` / ``plate_z``, body frame) is in
+    front of the plane ``n . x = plane`` (``normal`` a unit vector), as ``_plate_reach`` measures it."""
+    nx, ny, nz = normal[0], normal[1], normal[2]
+    best = math.inf
+    for t in range(min(rows, traj.shape[0])):
+        bx, by, bz = _rotate(traj[t, 6], -traj[t, 7], -traj[t, 8], -traj[t, 9], nx, ny, nz)
+        reach = (bx * ee[0] + by * ee[1] + bz * ee[2]
+                 - abs(bx * plate_y[0] + by * plate_y[1] + bz * plate_y[2])
+                 - abs(bx * plate_z[0] + by * plate_z[1] + bz * plate_z[2]))
+        clearance = nx * traj[t, 0] + ny * traj[t, 1] + nz * traj[t, 2] - plane + reach
+        best = min(best, clearance)
+    return best

@@ -29,6 +29,7 @@ from skygrip_env import (
     check_int,
     check_range,
 )
+from skygrip_env import robot_spec as spec
 
 __all__ = ["TASK_PRESETS", "ExpertSettings", "preset_for_env", "settings_for_env"]
 
@@ -42,8 +43,14 @@ class ExpertSettings:
     # ALIGN starts at the pre-standoff point, approach_offset (+ arm) away from the target.
     # RECOVER at 2 cm of end-effector clearance: the plate's edges reach ~0.5 cm further.
     # ALIGN only within 10 deg of facing the flower (the arm reaches in the body's y-z plane).
+    # RECOVER, too, when MPPI's last plan expects the plate within 1.5 cm of the flower's plane
+    # in the next planned_clearance_time (ExpertAgent: MPPI.plan_clearance; with the barriers on
+    # or off): a gust the plan cannot hold shows there a step or more before the clearance falls.
+    # Development seeds 9000-9599, Align, wind 2 + 1.5 m/s: 558/600 with 5 contacts -> 554/600
+    # with 1 (looking over the whole horizon; the one left started in a gust, see escape_swing).
     fsm: FSMConfig = field(default_factory=lambda: FSMConfig(align_recover_tol=0.6, min_ee_clearance=0.02,
-                                                             align_heading_tol=math.radians(10.0)))
+                                                             align_heading_tol=math.radians(10.0),
+                                                             min_planned_ee_clearance=0.015))
     free_space_target: bool = False  # Hover: no flower behind the target, no clearance checks
     # (position (m), unit normal) of a target known in advance (Hover's), used when the
     # observation holds none (obs_mode="rgbd"); None: perceive it.
@@ -72,6 +79,21 @@ class ExpertSettings:
     # the flower takes a lean that swings the arm's tip into it; a level climb lifts the plate
     # over the head instead (development seeds: MPPI's climb leaned 9 deg in 0.1 s). 0: MPPI climbs.
     escape_accel: float = 14.0
+    # s: how far along MPPI's plan the FSM's planned clearance (fsm.min_planned_ee_clearance)
+    # looks. A plan's last rows are its least settled: in calm air the plate's least clearance
+    # over the whole 0.6 s horizon dipped to 1.2 cm at its end (development seed 3259) with the
+    # plate holding at 3.9 cm, where a gust the plan could not hold showed 0.1-0.14 s ahead.
+    # Over the whole horizon 80 of 300 default Align episodes (3000-3299) entered RECOVER on the
+    # plan, median final error 0.99 -> 1.15 cm; over 0.2 s 2 of 300, 0.99 cm.
+    planned_clearance_time: float = 0.2
+    # rad: ... and swings the arm this far aside (joint 1, toward the side of the target the plate
+    # is on) while it starts with the plate in front of the flower, within 20 cm across its normal
+    # and 8 cm along it: the swing moves the plate across the flower's face, where the climb alone
+    # sweeps it up across the head. 0: the arm hangs straight, as in every mode but ALIGN, HOLD and
+    # DONE. Development seeds 9000-9599, Align, with the planned clearance (0.2 s): wind 2 + 1.5
+    # m/s 556/600, wind 3 + 1 m/s 579/600, no contacts (without both: 558/600 with 5 contacts,
+    # 579/600 with 2); default Align 3000-3299 300/300, median final error 0.99 cm either way.
+    escape_swing: float = 0.5
     # The FSM's end-effector clearance counts the lean a push toward the flower will take
     # (Guidance.lean_swing), times this factor: RECOVER then starts before the lean swings the
     # arm's tip in (MPPI's lean overshoots, and gusts grow). 0: off.
@@ -134,6 +156,8 @@ class ExpertSettings:
         check_range("approach_speed", self.approach_speed, 0.01, 5.0)
         check_range("align_speed", self.align_speed, 0.01, 5.0)
         check_range("escape_accel", self.escape_accel, 0.0, 15.0)
+        check_range("escape_swing", self.escape_swing, 0.0, spec.JOINT_RANGE[1])
+        check_range("planned_clearance_time", self.planned_clearance_time, 0.0, 10.0)
         check_range("lean_lookahead", self.lean_lookahead, 0.0, 5.0)
         check_range("disturbance_gain", self.disturbance_gain, 0.0, 1.0)
         check_range("max_disturbance", self.max_disturbance, 0.0, 20.0)

@@ -256,6 +256,23 @@ def test_recover_timeout_even_when_not_clear():
     assert step(s, stuck).mode is Mode.SEARCH
 
 
+def test_a_plan_expecting_the_plate_near_the_flower_starts_recover_and_holds_it():
+    """``min_planned_ee_clearance``: the clearance the controller's plan predicts counts as too
+    close below it (in every mode a flower is near), RECOVER waits while it stays below, and the
+    default 0 ignores it, even a plan through the flower."""
+    cfg = FSMConfig(min_planned_ee_clearance=0.015)
+    for mode in (Mode.APPROACH, Mode.ALIGN, Mode.HOLD):
+        out = step(at(mode), seen(0.1, ee_error=0.04, planned_ee_clearance=0.01), cfg)
+        assert out.mode is Mode.RECOVER and "planned_ee_clearance" in out.reason, mode
+        assert step(at(mode), seen(0.1, ee_error=0.04, planned_ee_clearance=0.02), cfg).mode is mode
+        assert step(at(mode), seen(0.1, ee_error=0.04, planned_ee_clearance=-0.05)).mode is mode  # off
+    recovering = at(Mode.RECOVER, t=0.0)
+    assert step(recovering, seen(CFG.recover_min_time, planned_ee_clearance=0.01), cfg).mode is Mode.RECOVER
+    assert step(recovering, seen(CFG.recover_min_time, planned_ee_clearance=0.015), cfg).mode is Mode.APPROACH
+    with pytest.raises(FSMConfigError, match="min_planned_ee_clearance"):
+        FSMConfig(min_planned_ee_clearance=-0.01)
+
+
 # --- purity and validation -----------------------------------------------
 
 
@@ -312,11 +329,16 @@ def test_config_allows_disabled_timeouts():
         {"target_confidence": 1.2},
         {"ee_error": -0.1},
         {"uav_speed": math.nan},
+        {"planned_ee_clearance": math.nan},
     ],
 )
 def test_inputs_validation(kw):
     with pytest.raises(FSMInputError, match=next(iter(kw))):
         FSMInputs(**{"t": 0.0, **kw})
+
+
+def test_a_planned_clearance_may_be_behind_the_flower():
+    assert FSMInputs(t=0.0, planned_ee_clearance=-0.2).planned_ee_clearance == -0.2
 
 
 def test_mode_values_are_names():

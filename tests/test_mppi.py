@@ -202,3 +202,52 @@ def test_state_shape_is_checked() -> None:
     mppi = MPPI(MPPISettings(num_samples=16, horizon=4))
     with pytest.raises(ValueError, match="shape"):
         mppi.command(np.zeros(12), GOAL)
+
+
+def test_plate_clearance_along_a_trajectory_is_the_nearest_corners_least_distance() -> None:
+    """Each row: n . (p + R r) less the plate's half sides projected on n, with R from the
+    row's quaternion; the result is the smallest over the rows."""
+    from skygrip_agents.mppi import plate_clearance_along
+    from skygrip_env import quat_to_mat
+
+    rng = np.random.default_rng(3)
+    normal, point = np.array([-0.6, 0.8, 0.0]), np.array([0.2, 1.0, 1.2])
+    offset, axes = np.array([0.16, 0.01, -0.29]), (np.array([0.0, 0.025, 0.0]), np.array([0.0, 0.0, 0.025]))
+    traj = np.stack([_random_state(rng) for _ in range(6)])
+    expected = []
+    for x in traj:
+        rot = quat_to_mat(x[6:10])
+        corner = normal @ rot @ offset - abs(normal @ rot @ axes[0]) - abs(normal @ rot @ axes[1])
+        expected.append(normal @ x[0:3] - normal @ point + corner)
+    assert plate_clearance_along(traj, 5.0 * normal, point, offset, axes) == pytest.approx(min(expected))
+    assert plate_clearance_along(traj[2:3], normal, point, offset, axes) == pytest.approx(expected[2])
+
+
+def test_plan_clearance_is_where_the_plan_takes_the_plate() -> None:
+    """inf before a plan; a plan holding still expects the plate where it is, a plan toward
+    the plane expects it nearer, the more so the further along the plan it looks."""
+    from skygrip_agents.mppi import plate_clearance_along
+
+    normal, start = np.array([1.0, 0.0, 0.0]), QuadModel.hover_state(GOAL)
+    point = GOAL + np.array([0.5, 0.0, 0.0])  # the plane 0.5 m ahead of the vehicle, facing it
+    offset = np.array([0.16, 0.0, -0.29])
+    axes = np.array([[0.0, 0.025, 0.0], [0.0, 0.0, 0.025]])
+    mppi = MPPI(MPPISettings(num_samples=128))
+    mppi.set_end_effector(offset, axes)
+    assert mppi.plan_clearance(-normal, point) == math.inf
+    now = plate_clearance_along(start[None], -normal, point, offset, axes)
+    assert now == pytest.approx(0.5 - 0.16)
+    mppi.command(start[:13], GOAL)
+    assert now - 0.01 < mppi.plan_clearance(-normal, point) <= now + 1e-9
+    mppi.reset(0)
+    mppi.set_end_effector(offset, axes)
+    mppi.command(start[:13], GOAL + np.array([0.4, 0.0, 0.0]))
+    whole = mppi.plan_clearance(-normal, point)
+    assert whole < now - 0.05
+    # Looking ahead 0 s is the state it solved from; 0.5 s sees less of the way in than the
+    # 0.6 s horizon (the first 0.3 s the vehicle pitches toward the plane, which swings the
+    # arm's tip back, and gathers speed).
+    assert mppi.plan_clearance(-normal, point, 0.0) == pytest.approx(now)
+    assert whole < mppi.plan_clearance(-normal, point, 0.5) < now - 0.02
+    with pytest.raises(ValueError, match="ahead"):
+        mppi.plan_clearance(-normal, point, -0.1)

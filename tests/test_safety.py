@@ -148,12 +148,22 @@ def test_the_wind_prior_saves_the_start_in_a_gust_before_the_observer_has_seen_i
     """Development seed 4131, wind 2 m/s + gusts 1.5 m/s: the plate starts 5.6 cm from the
     flower; without the prior the barriers were still off at 0.42 s (the estimate 0.35 N, the
     air 1.5-2.8 m/s toward the flower), the plate closed to 1.5 cm by 0.52 s and touched at 0.58 s."""
-    assert _contacts(settings_for_env("SkyGrip-Align-v0", wind_prior=0.0), [4131]) == 1
+    before = settings_for_env("SkyGrip-Align-v0", wind_prior=0.0, **_LATER_LAYERS_OFF)
+    assert _contacts(before, [4131]) == 1
     assert _contacts(settings_for_env("SkyGrip-Align-v0"), [4131]) == 0
 
 
-def _contacts(settings: ExpertSettings, seeds) -> int:
-    env = gym.make("SkyGrip-Align-v0", wind_speed=2.0, gust_std=1.5)
+def _planning_fsm(min_planned: float) -> FSMConfig:
+    return dataclasses.replace(ExpertSettings().fsm, min_planned_ee_clearance=min_planned)
+
+
+# The safety layers added after the wind prior and the heading weight, off: the tests of those
+# compare against the expert they were measured on.
+_LATER_LAYERS_OFF = {"fsm": _planning_fsm(0.0), "escape_swing": 0.0}
+
+
+def _contacts(settings: ExpertSettings, seeds, wind: tuple[float, float] = (2.0, 1.5)) -> int:
+    env = gym.make("SkyGrip-Align-v0", wind_speed=wind[0], gust_std=wind[1])
     u = env.unwrapped
     agent = ExpertAgent(settings, "state", "rates", u.control_dt)
     touched = 0
@@ -206,12 +216,13 @@ def test_expert_keeps_facing_the_flower_in_gusts():
     weight the expert turned 60-85 deg away under the barriers, and its arm, reaching in the
     body's y-z plane, then reached sideways into the flower. Compared without the wind prior
     (whose full barriers at the start change these seeds' first steps: without the weight the
-    heading then stays within 38 deg), and held with the defaults too."""
+    heading then stays within 38 deg) and the layers added after it (the planned clearance and
+    RECOVER's arm swing: without the weight 44 deg with them), and held with the defaults too."""
     preset = settings_for_env("SkyGrip-Align-v0").mppi.cost
     cases = ((preset.barrier_yaw, None, 45.0), (preset.barrier_yaw, 0.0, 45.0), (0.0, 0.0, None))
     for barrier_yaw, wind_prior, worst_allowed in cases:
         cost = dataclasses.replace(preset, barrier_yaw=barrier_yaw)
-        prior = {} if wind_prior is None else {"wind_prior": wind_prior}
+        prior = {} if wind_prior is None else {"wind_prior": wind_prior, **_LATER_LAYERS_OFF}
         settings = settings_for_env("SkyGrip-Align-v0", mppi=MPPISettings(cost=cost), **prior)
         env = gym.make("SkyGrip-Align-v0", wind_speed=2.0, gust_std=1.5)
         agent = ExpertAgent(settings, "state", "rates", env.unwrapped.control_dt)
@@ -387,3 +398,54 @@ def test_camera_margin_takes_the_perceived_flower_nearer():
     np.testing.assert_allclose(agent.target_estimate, info["target_pos"], atol=1e-6)
     with pytest.raises(ConfigError, match="camera_margin"):
         ExpertSettings(camera_margin=0.2)
+
+
+
+
+def test_recover_starts_when_the_plan_expects_the_plate_at_the_flower():
+    """Development seeds 9350 and 9482, wind 2 m/s + gusts 1.5 m/s: in HOLD a gust MPPI could not
+    hold (9482: its estimate 0.7 -> 1.9 N in 0.1 s) tilted the vehicle away and swung the plate in.
+    The plan expected the plate within 1.1 cm of the flower's plane at 0.70 s while it was still
+    4.4 cm out; the measured clearance called RECOVER at 0.80 s, at 0.2 cm. Reading the plan, RECOVER
+    starts a step or more sooner."""
+    seeds = [9350, 9482]
+    assert ExpertSettings().fsm.min_planned_ee_clearance == 0.015
+    assert _contacts(settings_for_env("SkyGrip-Align-v0", fsm=_planning_fsm(0.0)), seeds) == 2
+    assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds) == 0
+
+
+def test_recover_swings_the_arm_aside_when_the_climb_would_sweep_the_plate_across_the_head():
+    """Development seeds 9230 and 9525, wind 3 m/s + gusts 1 m/s: the episode starts with the plate
+    2-3 cm from the flower's face, in front of the head (9525: 7.5 cm below the centre of a 13 cm
+    head), and the air pushing toward it; the level climb alone swept the plate up across the face
+    and touched within 0.2 s. Swinging the arm aside carries the plate off the face sideways."""
+    seeds = [9230, 9525]
+    assert _contacts(settings_for_env("SkyGrip-Align-v0", escape_swing=0.0), seeds, wind=(3.0, 1.0)) == 2
+    assert _contacts(settings_for_env("SkyGrip-Align-v0"), seeds, wind=(3.0, 1.0)) == 0
+
+
+def test_the_swing_picks_the_side_the_plate_is_on_and_only_in_front_of_the_flower():
+    agent = ExpertAgent(settings_for_env("SkyGrip-Align-v0"), "state", "rates", 0.02)
+    normal = np.array([1.0, 0.0, 0.0])  # the flower faces +x: a vehicle facing it looks along -x
+    agent._target = Target(np.array([0.0, 0.0, 1.2]), normal)
+    facing = np.array([0.0, 0.0, 0.0, 1.0])  # yaw 180 deg: body +y is world -y
+    rest = np.zeros(2)
+    swing = agent.settings.escape_swing
+    assert swing == 0.5
+    # The plate 3 cm in front of the flower's face, 5 cm toward world +y (body -y) and 5 cm below
+    # the target: swing toward body -y.
+    face_x = -agent.settings.standoff
+    ee = np.array([face_x + 0.03, 0.05, 1.15])
+    np.testing.assert_allclose(agent._swing_aside(rest, ee, facing), [-swing, 0.0])
+    np.testing.assert_allclose(agent._swing_aside(rest, ee + [0.0, -0.2, 0.0], facing), [-swing, 0.0])  # held
+    agent._swing_side = 0.0
+    np.testing.assert_allclose(agent._swing_aside(rest, ee * [1, -1, 1], facing), [swing, 0.0])
+    agent._swing_side = 0.0
+    for far in (ee + [0.1, 0.0, 0.0], ee + [0.0, 0.25, 0.0]):  # 8+ cm out, 20+ cm across: no swing
+        np.testing.assert_allclose(agent._swing_aside(rest, far, facing), rest)
+    off = ExpertAgent(settings_for_env("SkyGrip-Align-v0", escape_swing=0.0), "state", "rates", 0.02)
+    off._target = agent._target
+    np.testing.assert_allclose(off._swing_aside(rest, ee, facing), rest)
+    with pytest.raises(ConfigError, match="escape_swing"):
+        ExpertSettings(escape_swing=2.0)
+
