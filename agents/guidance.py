@@ -118,11 +118,13 @@ class Guidance:
         self._slow_force = np.zeros(3)  # N, world: the disturbance estimate's slow mean
         self._slow_samples = 0
         self._creep = False  # goal(): APPROACH's last leg at align_speed (not yet facing the flower)
+        self._last_target: Target | None = None  # goal(): the flower last flown to, for SEARCH's start
 
     def restart(self) -> None:
         """A new target mid-episode: the reference restarts at the UAV; the wind level stays."""
         self._search_yaw = None
         self._ref = None
+        self._last_target = None
 
     def restart_reference(self) -> None:
         """The next reference starts at the UAV (after a manoeuvre MPPI did not fly)."""
@@ -242,7 +244,8 @@ class Guidance:
         """Goal position (m, world) and heading (rad) for ``mode``, from the UAV's ``p`` and ``quat`` (wxyz).
 
         SEARCH (or no target): turn on the spot at ``search_yaw_rate`` at
-        ``search_altitude``. APPROACH: the pre-standoff point (the standoff once
+        ``search_altitude``, but first, near the flower last flown to, RECOVER's back-off
+        (:meth:`_backoff_left`). APPROACH: the pre-standoff point (the standoff once
         the UAV is in front of the flower and near it; :meth:`reference` walks that last
         leg at ``align_speed`` while the UAV does not yet face the flower). RECOVER: ``recover_climb`` up
         until the end-effector is above the target, then also ``recover_backoff`` out
@@ -251,11 +254,16 @@ class Guidance:
         s = self.settings
         self._creep = False
         if target is None or mode == Mode.SEARCH:
+            backoff = self._backoff_left(p)
+            if backoff is not None:
+                return backoff
             if self._search_yaw is None:
                 self._search_yaw = yaw_of_quat(quat)
             self._search_yaw += s.search_yaw_rate * self.control_dt
             return np.array([p[0], p[1], s.search_altitude]), self._search_yaw
         self._search_yaw = None
+        if not s.free_space_target and mode != Mode.RECOVER:  # RECOVER's camera may be looking elsewhere
+            self._last_target = target
         if s.unwind_backoff > 0.0 and not s.free_space_target:
             self.observe_unwind(target.normal)
         standoff = Standoff.of(target)
@@ -279,6 +287,27 @@ class Guidance:
         else:  # ALIGN, HOLD, DONE
             goal = standoff.out(self.hold_offset)
         return goal, standoff.yaw
+
+    def _backoff_left(self, p: np.ndarray) -> tuple[np.ndarray, float] | None:
+        """RECOVER's back-off point and the heading facing the flower, while the UAV at ``p`` (m)
+        is still within ``recover_backoff`` + 0.2 m (horizontally: at any height above it) of the
+        standoff of the flower it last flew to
+        and not yet ``recover_backoff`` less 5 cm out from it; else None (and the flower is
+        forgotten). A search that starts there (the target lost in RECOVER: the camera, on the
+        arm, does not see the flower from above it) would otherwise sink to ``search_altitude``
+        in front of the head, or turn the end-effector across it, with no barrier on (report
+        seed 100038, Align, camera mount error: the plate sank onto the top petals)."""
+        last = self._last_target
+        if last is None:
+            return None
+        s = self.settings
+        standoff = Standoff.of(last)
+        out = float(np.dot(p - standoff.uav, last.normal))
+        away = float(np.linalg.norm((p - standoff.uav)[:2]))
+        if out >= s.recover_backoff - 0.05 or away > s.recover_backoff + 0.2:
+            self._last_target = None
+            return None
+        return standoff.out(s.recover_backoff) + np.array([0.0, 0.0, s.recover_climb]), standoff.yaw
 
     def climb_left(self, mode: Mode, target: Target | None, p: np.ndarray) -> float:
         """How far (m) RECOVER's end-effector still is below ``recover_climb`` above the target

@@ -449,3 +449,32 @@ def test_the_swing_picks_the_side_the_plate_is_on_and_only_in_front_of_the_flowe
     with pytest.raises(ConfigError, match="escape_swing"):
         ExpertSettings(escape_swing=2.0)
 
+
+
+def test_a_search_that_starts_at_the_flower_first_backs_off_from_it():
+    """The target lost in RECOVER (the camera, on the arm, does not see the flower from above it):
+    SEARCH first flies RECOVER's back-off from the flower last flown to, facing it, rather than
+    sinking to its altitude in front of the head; once out (or far), it searches, and forgets."""
+    settings = settings_for_env("SkyGrip-Align-v0")
+    g = Guidance(settings, 0.02)
+    target = Target(np.array([1.0, 0.0, 1.2]), np.array([-1.0, 0.0, 0.0]))  # facing -x
+    level = np.array([1.0, 0.0, 0.0, 0.0])
+    standoff, _ = g.goal(Mode.HOLD, target, np.zeros(3), level)
+    backoff = standoff + np.array([-settings.recover_backoff, 0.0, settings.recover_climb])
+    above = standoff + np.array([0.0, 0.0, 0.4])  # RECOVER's climb left it above the head
+    goal, yaw = g.goal(Mode.SEARCH, None, above, level)
+    np.testing.assert_allclose(goal, backoff)
+    assert yaw == pytest.approx(0.0)  # facing the flower (+x), not scanning
+    out = standoff + np.array([-settings.recover_backoff, 0.0, 0.3])
+    goal, _ = g.goal(Mode.SEARCH, None, out, level)
+    np.testing.assert_allclose(goal, [out[0], out[1], settings.search_altitude])  # backed off: search
+    goal, _ = g.goal(Mode.SEARCH, None, above, level)
+    np.testing.assert_allclose(goal, [above[0], above[1], settings.search_altitude])  # forgotten
+    # A target seen only in RECOVER (the camera may be looking elsewhere) is not remembered,
+    # nor one from before a restart (the next flower of a mission).
+    g.reset()
+    g.goal(Mode.RECOVER, target, above, level)
+    np.testing.assert_allclose(g.goal(Mode.SEARCH, None, above, level)[0][2], settings.search_altitude)
+    g.goal(Mode.HOLD, target, np.zeros(3), level)
+    g.restart()
+    np.testing.assert_allclose(g.goal(Mode.SEARCH, None, above, level)[0][2], settings.search_altitude)
