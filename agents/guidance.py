@@ -291,12 +291,12 @@ class Guidance:
     def _backoff_left(self, p: np.ndarray) -> tuple[np.ndarray, float] | None:
         """RECOVER's back-off point and the heading facing the flower, while the UAV at ``p`` (m)
         is still within ``recover_backoff`` + 0.2 m (horizontally: at any height above it) of the
-        standoff of the flower it last flew to
-        and not yet ``recover_backoff`` less 5 cm out from it; else None (and the flower is
-        forgotten). A search that starts there (the target lost in RECOVER: the camera, on the
-        arm, does not see the flower from above it) would otherwise sink to ``search_altitude``
-        in front of the head, or turn the end-effector across it, with no barrier on (report
-        seed 100038, Align, camera mount error: the plate sank onto the top petals)."""
+        standoff of the flower it last flew to outside RECOVER, and not yet ``recover_backoff``
+        less 5 cm out from it; else None (and the flower is forgotten). A search that starts
+        there (the target lost in RECOVER: the camera, on the arm, does not see the flower from
+        above it) would otherwise sink to ``search_altitude`` in front of the head, or turn the
+        end-effector across it, with no barrier on (report seed 100038, Align, camera mount
+        error: the plate sank onto the top petals)."""
         last = self._last_target
         if last is None:
             return None
