@@ -172,10 +172,8 @@ class ExpertAgent:
         arm_q, ee = state[layout.arm_q], state[layout.ee_pos]
         x = self._observe_motion(state)
         self._target = self._observe_target(obs, state) if target is None else target
-        inputs = self._guidance.fsm_inputs(self._t, self._target, p, v, ee, quat)
-        if self._planned_clearance != np.inf:
-            inputs = dataclasses.replace(inputs, planned_ee_clearance=self._planned_clearance)
-        mode = self._fsm.step(inputs)
+        mode = self._fsm.step(self._guidance.fsm_inputs(self._t, self._target, p, v, ee, quat,
+                                                        self._planned_clearance))
         face = self._set_barrier(mode, p, arm_q)
         goal_pos, goal_yaw = self._guidance.goal(mode, self._target, p, quat)
         ref_pos, ref_vel = self._guidance.reference(mode, p, goal_pos)
@@ -216,8 +214,7 @@ class ExpertAgent:
         if self._swing_side == 0.0:
             rel = ee - target.position
             across = rel - float(np.dot(rel, target.normal)) * target.normal
-            face = target.position - self.settings.standoff * target.normal
-            axial = float(np.dot(ee - face, target.normal))
+            axial = float(np.dot(ee - self._guidance.surface(target), target.normal))
             if float(np.linalg.norm(across)) > _SWING_REACH or axial > _SWING_AXIAL:
                 return q_des
             self._swing_side = 1.0 if float(quat_to_mat(quat)[:, 1] @ across) >= 0.0 else -1.0
@@ -329,8 +326,7 @@ class ExpertAgent:
         body) to 1.5 cm of the flower's plane from where the end-effector ``ee`` (m, world) is."""
         target = self._target
         needed = np.arctan2(push_toward(self._mppi.external_force, target.normal), WEIGHT)
-        face = target.position - self.settings.standoff * target.normal
-        clearance = float(np.dot(ee - face, target.normal))
+        clearance = float(np.dot(ee - self._guidance.surface(target), target.normal))
         room = max(0.0, clearance - _ESCAPE_MARGIN) / -ARM_HANG
         return float(min(needed, np.arcsin(min(room, 1.0))))
 
@@ -358,7 +354,7 @@ class ExpertAgent:
         """
         target, face = self._target, None
         if target is not None and not self.settings.free_space_target and mode != Mode.SEARCH:
-            surface = target.position - self.settings.standoff * target.normal  # the flower's surface
+            surface = self._guidance.surface(target)
             # Above the largest head (RECOVER's climb) the plane is no obstacle: MPPI may back off.
             if float(np.dot(p - surface, target.normal)) > 0.0 and ee_above(target, p) <= _ABOVE_ANY_HEAD:
                 face = surface

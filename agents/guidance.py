@@ -184,17 +184,23 @@ class Guidance:
         return self._unwind
 
     # ------------------------------------------------------------------ FSM inputs
+    def surface(self, target: Target) -> np.ndarray:
+        """The flower's surface point (m, world) behind ``target``: ``standoff`` in along its normal."""
+        return target.position - self.settings.standoff * target.normal
+
     def fsm_inputs(self, t: float, target: Target | None, p: np.ndarray, v: np.ndarray,
-                   ee: np.ndarray, quat: np.ndarray | None = None) -> FSMInputs:
+                   ee: np.ndarray, quat: np.ndarray | None = None,
+                   planned_ee_clearance: float = math.inf) -> FSMInputs:
         """The FSM's inputs at time ``t`` (s) from the UAV position ``p`` (m), velocity ``v``
-        (m/s), end-effector position ``ee`` (m), world frame, and attitude ``quat`` (wxyz; None:
-        heading error 0)."""
+        (m/s), end-effector position ``ee`` (m), world frame, attitude ``quat`` (wxyz; None:
+        heading error 0) and the end-effector clearance (m) the controller's plan expects."""
         if target is None:
-            return FSMInputs(t=t, uav_speed=float(np.linalg.norm(v)))
+            return FSMInputs(t=t, uav_speed=float(np.linalg.norm(v)),
+                             planned_ee_clearance=planned_ee_clearance)
         s = self.settings
         standoff = Standoff.of(target)
         pre = standoff.out(s.approach_offset)
-        flower_point = target.position - s.standoff * target.normal
+        flower_point = self.surface(target)
         return FSMInputs(
             t=t,
             target_known=True,
@@ -208,6 +214,7 @@ class Guidance:
             body_clearance=self._clearance(p, flower_point, target.normal),
             ee_clearance=max(0.0, self._clearance(ee, flower_point, target.normal)
                              - self.lean_swing(target.normal, quat)),
+            planned_ee_clearance=planned_ee_clearance,
             heading_error=0.0 if quat is None else standoff.heading_error(quat),
         )
 
