@@ -27,7 +27,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: F401, E402
-from skygrip_agents.baselines import make_agent  # noqa: E402
+from skygrip_agents import make_agent  # noqa: E402
 
 DEFAULT_AGENTS = ("expert", "expert-rgbd", "pretrained:bc", "pretrained:dagger", "pretrained:rl",
                   "pretrained:student")
@@ -35,7 +35,7 @@ DEFAULT_AGENTS = ("expert", "expert-rgbd", "pretrained:bc", "pretrained:dagger",
 
 def _obs_mode(name: str) -> str:
     if name.startswith("torch:"):  # a policy.pt says which observations it reads
-        from skygrip_agents.imitation import load_policy
+        from skygrip_agents.learning import load_policy
 
         return str(load_policy(Path(name[6:]))[1].get("obs_mode", "state"))
     return "rgbd" if name in ("expert-rgbd", "pretrained:student") else "state"

@@ -7,6 +7,8 @@ Episodes use seeds seed..seed+N-1 (default: the report seeds from 100,000, which
 nobody tunes on) with default env settings (wind on). Success is the episode
 outcome (``info["is_success"]`` at the last step). The control-step time is the
 wall time of ``ExpertAgent.act`` (FSM + MPPI + IK), one process pinned to one core.
+The expert is evaluate.py's (:func:`build_expert`: the task preset, with only
+``--solve-every`` and ``--feedback`` replaced).
 """
 
 from __future__ import annotations
@@ -19,16 +21,25 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMB
     os.environ.setdefault(_var, "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+import dataclasses  # noqa: E402
+
 import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
-from skygrip_agents import ExpertAgent  # noqa: E402
-from skygrip_agents.baselines import PERCEPTIONS  # noqa: E402
-from skygrip_agents.cli import ArgumentParser, exit_on_error, parse_env_kwargs, positive_int  # noqa: E402
-from skygrip_agents.evaluation import run_episode, write_json  # noqa: E402
-from skygrip_agents.mppi import MPPISettings  # noqa: E402
-from skygrip_agents.statistics import summarize  # noqa: E402
+from skygrip_agents import classical_expert, settings_for_env  # noqa: E402
+from skygrip_agents.common import ArgumentParser, exit_on_error, parse_env_kwargs, positive_int, write_json  # noqa: E402
+from skygrip_agents.evaluation import run_episode, summarize  # noqa: E402
+from skygrip_agents.perception import DETECTOR_KINDS  # noqa: E402
+
+
+def build_expert(env: gym.Env, solve_every: int = 1, feedback: bool = False, perception: str = "classical",
+                 **overrides):
+    """The expert evaluate.py flies on ``env`` (its task preset, the env's standoff), with
+    ``solve_every``, MPPI's ``feedback`` and ``overrides`` replaced, nothing else."""
+    preset = settings_for_env(env.spec.id if env.spec else "")
+    mppi = dataclasses.replace(preset.mppi, feedback=feedback)
+    return classical_expert(env, perception, solve_every=solve_every, mppi=mppi, **overrides)
 
 
 class _TimedAgent:
@@ -60,10 +71,7 @@ def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feed
         perception: str = "classical", seed: int = 100_000, **overrides) -> dict:
     env = gym.make(env_id, **env_kwargs)
     u = env.unwrapped
-    expert = ExpertAgent.for_env(env_id, u.obs_mode, u.action_mode, u.control_dt, u.image_size,
-                                 solve_every=solve_every, mppi=MPPISettings(feedback=feedback),
-                                 perception=perception, standoff=u.standoff, **overrides)
-    agent = _TimedAgent(expert)
+    agent = _TimedAgent(build_expert(env, solve_every, feedback, perception, **overrides))
     results = []
     start = time.perf_counter()
     for episode_seed in range(seed, seed + episodes):
@@ -88,7 +96,7 @@ def main() -> None:
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     p.add_argument("--solve-every", type=int, default=1, help="MPPI solves every N agent steps")
     p.add_argument("--feedback", action="store_true", help="Feedback-MPPI between solves (else plan rows)")
-    p.add_argument("--perception", default="classical", choices=PERCEPTIONS, help="detector in obs_mode=rgbd")
+    p.add_argument("--perception", default="classical", choices=DETECTOR_KINDS, help="detector in obs_mode=rgbd")
     p.add_argument("--json", type=Path, default=Path("benchmarks/results/expert_eval.json"))
     args = p.parse_args()
     if hasattr(os, "sched_setaffinity"):

@@ -20,9 +20,8 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from skygrip_agents import cli  # noqa: E402
-from skygrip_agents.evaluation import default_workers, evaluate  # noqa: E402
-from skygrip_agents.statistics import summarize  # noqa: E402
+from skygrip_agents import common, evaluate  # noqa: E402
+from skygrip_agents.evaluation import default_workers, summarize  # noqa: E402
 
 H, AP, AL = "SkyGrip-Hover-v0", "SkyGrip-Approach-v0", "SkyGrip-Align-v0"
 #: name -> (env kwargs, env ids, target success or None: report only)
@@ -91,10 +90,10 @@ def plot(rows: list[dict], path: Path) -> None:
 
 
 def main() -> None:
-    p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--episodes", type=cli.positive_int, default=100)
+    p = common.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--episodes", type=common.positive_int, default=100)
     p.add_argument("--seed", type=int, default=100_000, help="first seed (report seeds: 100000 up)")
-    p.add_argument("--workers", type=cli.positive_int, default=default_workers())
+    p.add_argument("--workers", type=common.positive_int, default=default_workers())
     p.add_argument("--only", nargs="*", help="run the conditions whose name contains one of these")
     p.add_argument("--json", type=Path, default=Path("benchmarks/results/faults.json"))
     p.add_argument("--plot", type=Path, default=Path("benchmarks/results/faults.png"))
@@ -103,7 +102,7 @@ def main() -> None:
           "| target | |")
     print("|---|---|---|---|---|---|---|---|---|")
     start = time.perf_counter()
-    with cli.exit_on_error():
+    with common.exit_on_error():
         rows = run(args.episodes, args.seed, args.workers, args.only)
     wall = time.perf_counter() - start
     print(f"{len(rows)} rows, {args.episodes} episodes each from seed {args.seed}: {wall / 60:.1f} min")

@@ -54,9 +54,8 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
-from skygrip_agents import feedback as fb  # noqa: E402
-from skygrip_agents.mppi import MPPI, MPPICost, MPPISettings  # noqa: E402
-from skygrip_agents.quad_model import HOVER_ACTION, QuadModel  # noqa: E402
+from skygrip_agents.control import HOVER_ACTION, MPPI, MPPICost, MPPISettings, QuadModel  # noqa: E402
+from skygrip_agents.control import feedback as fb  # noqa: E402
 from skygrip_env import robot_spec as spec  # noqa: E402
 
 torch.set_num_threads(1)

@@ -4,8 +4,8 @@
         [--timesteps N] [--episodes 100] [--out runs/rl_baselines] [--from-runs DIR]
         [--workers N] [--no-expert] [--json benchmarks/results/rl_baselines.json]
 
-For each recipe (``ALGO:ENV``: ``hyperparams/<algo>.yml``'s section for the env)
-and seed, ``skygrip_agents.training.train`` trains a run folder under ``--out``
+For each recipe (``ALGO:ENV``: the packaged recipe ``<algo>.yml``'s section for the env)
+and seed, ``skygrip_agents.learning.train`` trains a run folder under ``--out``
 (``--timesteps`` overrides the recipe's budget: a smoke run); ``--from-runs DIR``
 trains nothing and takes the newest run folder under DIR whose ``args.yml`` has
 that algo, env and seed (and, with ``--timesteps``, that budget). Each run's
@@ -39,13 +39,14 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 
 import skygrip_env  # noqa: E402
-from skygrip_agents.cli import ArgumentParser, exit_on_error, positive_int  # noqa: E402
-from skygrip_agents.evaluation import default_workers, evaluate, write_json  # noqa: E402
+from skygrip_agents import evaluate, learning  # noqa: E402
+from skygrip_agents.common import ArgumentParser, exit_on_error, positive_int, write_json  # noqa: E402
+from skygrip_agents.evaluation import default_workers  # noqa: E402
 from skygrip_env import ConfigError  # noqa: E402
 
-#: The recipes of the RL table: (algorithm, env id), trained from scratch with hyperparams/<algo>.yml.
-#: ``<algo>_her`` is ``<algo>`` with ``hyperparams/<algo>_her.yml`` (HER on ``obs_mode=goal``);
-#: ``<algo>_curriculum`` with ``hyperparams/<algo>_curriculum.yml`` (a start-spread curriculum).
+#: The recipes of the RL table: (algorithm, env id), trained from scratch with the packaged recipes/<algo>.yml.
+#: ``<algo>_her`` is ``<algo>`` with the recipe ``<algo>_her.yml`` (HER on ``obs_mode=goal``);
+#: ``<algo>_curriculum`` with the recipe ``<algo>_curriculum.yml`` (a start-spread curriculum).
 RECIPES: tuple[tuple[str, str], ...] = (
     ("ppo", "SkyGrip-Hover-v0"), ("sac", "SkyGrip-Hover-v0"), ("td3", "SkyGrip-Hover-v0"),
     ("tqc", "SkyGrip-Hover-v0"), ("tqc_her", "SkyGrip-Hover-v0"),
@@ -241,14 +242,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             chosen = {(a, e, s): find_run(args.from_runs, a, e, s, args.timesteps)
                       for a, e in recipes for s in args.seeds}
         else:
-            from skygrip_agents import training
-
             for algo, env_id in recipes:
-                if split_recipe_algo(algo)[0] not in training.ALGOS:
+                if split_recipe_algo(algo)[0] not in learning.ALGOS:
                     raise ConfigError(f"--recipes {algo}:{env_id}: algo {algo!r} is not one of "
-                                      f"{', '.join(training.ALGOS)} (or <algo>_her, <algo>_curriculum)")
-                if not (training.HYPERPARAMS / f"{algo}.yml").is_file():
-                    raise ConfigError(f"--recipes {algo}:{env_id}: no {training.HYPERPARAMS / algo}.yml")
+                                      f"{', '.join(learning.ALGOS)} (or <algo>_her, <algo>_curriculum)")
+                if not learning.recipe_path(algo).is_file():
+                    raise ConfigError(f"--recipes {algo}:{env_id}: no packaged recipe {algo}.yml")
         report = {"meta": {"recipes": [f"{a}:{e}" for a, e in recipes], "seeds": args.seeds,
                            "timesteps": args.timesteps, "episodes": args.episodes, "report_seed": REPORT_SEED,
                            "from_runs": None if args.from_runs is None else str(args.from_runs),
@@ -265,9 +264,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 else:
                     t0 = time.perf_counter()
                     base, _ = split_recipe_algo(algo)  # <algo>_her: HER comes from its recipe file
-                    run = training.train(base, env_id, seed=seed, out=args.out, timesteps=args.timesteps,
-                                         eval_freq=args.eval_freq,
-                                         hyperparams=training.HYPERPARAMS / f"{algo}.yml")
+                    run = learning.train(base, env_id, seed=seed, out=args.out, timesteps=args.timesteps,
+                                         eval_freq=args.eval_freq, hyperparams=learning.recipe_path(algo))
                     measured = time.perf_counter() - t0
                 facts = run_facts(run)
                 if measured is not None and not (run / "timing.yml").is_file():

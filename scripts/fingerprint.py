@@ -31,7 +31,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
-from skygrip_agents.baselines import make_agent  # noqa: E402
+from skygrip_agents import make_agent  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 SEED = 11  # action cases: episodes from this seed (a new episode on seed + 1 after one ends)

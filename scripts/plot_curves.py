@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from skygrip_agents.cli import ArgumentParser, exit_on_error
+from skygrip_agents.common import ArgumentParser, exit_on_error
 from skygrip_env import ConfigError
 
 __all__ = ["Curve", "load_runs", "group_curves", "plot_env", "final_table", "format_final_table", "main"]

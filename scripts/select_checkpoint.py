@@ -18,20 +18,20 @@ from pathlib import Path
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-from skygrip_agents import cli
+from skygrip_agents import common
 from skygrip_agents.evaluation import default_workers
-from skygrip_agents.selection import select_checkpoint
+from skygrip_agents.learning import select_checkpoint
 
 
 def main(argv: list[str] | None = None) -> dict:
-    p = cli.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = common.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("run", type=Path, help="a train.py run folder of an SB3 algorithm")
-    p.add_argument("--episodes", type=cli.positive_int, default=100)
+    p.add_argument("--episodes", type=common.positive_int, default=100)
     p.add_argument("--seed", type=int, default=7000, help="first development seed (episodes use seed + i)")
-    p.add_argument("--workers", type=cli.positive_int, default=default_workers())
+    p.add_argument("--workers", type=common.positive_int, default=default_workers())
     p.add_argument("--no-progress", action="store_true")
     args = p.parse_args(argv)
-    with cli.exit_on_error():
+    with common.exit_on_error():
         record = select_checkpoint(args.run, args.episodes, args.seed, args.workers,
                                    progress=not args.no_progress)
     for c in record["candidates"]:

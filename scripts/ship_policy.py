@@ -4,10 +4,10 @@
 
 Copies ``best_model.zip`` (as ``model.zip``; SB3's loader needs the optimizer state
 it holds, ~1.8 MB for the PPO recipes) and its ``vecnormalize.pkl`` into
-``agents/policies/<env>/<algo>/`` with the run's
+``skygrip_agents/learning/policies/<env>/<algo>/`` with the run's
 ``config.yml`` and ``args.yml``, writes ``command.txt`` (the train.py command that
 made the run) and, with ``--result``, the evaluate.py summary as ``result.json``.
-``--rl`` makes it the env's ``pretrained:rl`` in ``agents/policies/index.yml``.
+``--rl`` makes it the env's ``pretrained:rl`` in ``skygrip_agents/learning/policies/index.yml``.
 A BC / DAgger / student run (``policy.pt``) ships its ``policy.pt`` with the same records;
 ``--hold-margin M`` (m, 0-0.05) sets the shipped copy's ``hold_margin`` (in ``policy.pt``, and
 in ``config.yml``, where an SB3 agent reads it; state-observation runs, not HER's): the agent
@@ -15,7 +15,7 @@ moves the target it feeds the network ``M`` out along the flower's facing normal
 that much clear of the flower (the weights are the run's; ``command.txt`` records this command too);
 ``--clearance-reflex M`` (m, 0-0.1) sets a camera-only student's ``clearance_reflex``: it climbs,
 level, when its depth image shows something within ``M`` of the end-effector plate or closing
-on it within 0.15 s (``skygrip_agents.student.StudentAgent``); ``--track-check`` sets its
+on it within 0.15 s (``skygrip_agents.learning.student.StudentAgent``); ``--track-check`` sets its
 ``track_check``: it brakes, level, while its depth image contradicts its track of the flower.
 """
 
@@ -27,17 +27,25 @@ from pathlib import Path
 
 import yaml
 
-from skygrip_agents import cli
-from skygrip_agents.imitation import MAX_HOLD_MARGIN, load_policy, set_settings
-from skygrip_agents.pretrained import POLICIES
-from skygrip_agents.student import MAX_CLEARANCE_REFLEX
-from skygrip_agents.training import algo_class
+from skygrip_agents import common
+from skygrip_agents.learning import (
+    MAX_HOLD_MARGIN,
+    POLICIES,
+    DaggerSettings,
+    FitSettings,
+    algo_class,
+    load_policy,
+    set_settings,
+)
+from skygrip_agents.learning.student import MAX_CLEARANCE_REFLEX
 from skygrip_env import ConfigError
 
-_FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "eval_freq", "eval_episodes", "her",
+_FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "recipe", "eval_freq", "eval_episodes", "her",
           "dataset", "rounds", "episodes_per_round", "epochs", "fine_features", "beta", "controller",
           "near_weight", "scan", "perception_steps")
-_IMITATION_DEFAULTS = {"epochs": 60, "rounds": 6, "episodes_per_round": 40}
+# What train.py records for BC / DAgger when a flag was not given (their settings' defaults).
+_IMITATION_DEFAULTS = {"epochs": FitSettings().epochs, "rounds": DaggerSettings().rounds,
+                       "episodes_per_round": DaggerSettings().episodes_per_round}
 
 
 def train_command(args: dict) -> str:
@@ -132,7 +140,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--track-check", action="store_true",
                    help="the shipped student brakes while its depth contradicts its track of the flower")
     args = p.parse_args(argv)
-    with cli.exit_on_error():
+    with common.exit_on_error():
         if not ((args.run / "best_model.zip").is_file() or (args.run / "policy.pt").is_file()):
             raise ConfigError(f"{args.run} has no best_model.zip or policy.pt")
         out = ship(args.run, args.rl, args.result, args.hold_margin, args.clearance_reflex, args.track_check)

@@ -33,7 +33,7 @@ one-cycle schedule, horizontal flips and colour/noise jitter; batch norm is
 folded into the convs and the weights are saved as a float16 state dict.
 
     nice -n 19 python scripts/train_detector.py [--samples 6000] [--epochs 8] [--seed 0] \
-        [--out agents/perception/weights/center_net.pt] [--threads 2]
+        [--out skygrip_agents/perception/weights/center_net.pt] [--threads 2]
 
 Same seed, sample count, epochs and thread count -> the same weights.
 """
@@ -54,7 +54,7 @@ import torch
 from torch import nn
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from skygrip_agents.perception.learned import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
+from skygrip_agents.perception import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
 from skygrip_env import FlowerPose, Renderer, place_camera, scene
 from skygrip_env import robot_spec as spec
 
@@ -423,7 +423,7 @@ def evaluate(net: nn.Module, images: np.ndarray, positives: list[list[tuple]], i
     A detection matches a positive within max(3 px, its radius); one that matches no
     positive but lies on an ignored (partly visible) disc counts as ``on_ignored``, not as fp.
     """
-    from skygrip_agents.perception.learned import decode
+    from skygrip_agents.perception import decode
 
     tp = fp = fn = on_ignored = 0
     centre_err, radius_err = [], []
@@ -509,7 +509,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--val-fraction", type=float, default=0.1)
     parser.add_argument("--threads", type=int, default=2, help="torch CPU threads (default 2)")
     parser.add_argument("--out", default=str(Path(__file__).resolve().parents[1]
-                                             / "agents" / "perception" / "weights" / "center_net.pt"))
+                                             / "skygrip_agents" / "perception" / "weights" / "center_net.pt"))
     args = parser.parse_args(argv)
     if args.samples < 10 or args.epochs < 1 or not 0.0 < args.val_fraction < 0.5:
         parser.error("need --samples >= 10, --epochs >= 1 and 0 < --val-fraction < 0.5")

@@ -1,27 +1,25 @@
-"""Pictures of an evaluation: per-episode trajectory / error plots, the video frame composer, the video.
+"""Pictures of an evaluation: per-episode trajectory / error plots, the missions' top-down view.
 
-matplotlib, OpenCV and imageio are imported when a function needs them (the ``eval`` extra).
+matplotlib (the ``eval`` extra) is imported when a function draws.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
 
-import gymnasium as gym
 import numpy as np
 
-if TYPE_CHECKING:
-    from skygrip_agents.evaluation import EpisodeLog
+from skygrip_agents.evaluation import EpisodeLog
+from skygrip_env import farm_layout as farm
 
-__all__ = ["plot_episodes", "plot_missions", "video_frame", "write_video"]
+__all__ = ["plot_episodes", "plot_missions"]
 
 
 def plot_episodes(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path, threshold: float,
                   max_episodes: int = 10) -> list[Path]:
     """Per-episode 3D end-effector trajectory and error vs time (paper Fig. 6 C/D); error histogram."""
-    import matplotlib
+    import matplotlib  # the eval extra, needed only to draw
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -64,13 +62,11 @@ def plot_missions(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path
                   max_episodes: int = 10) -> list[Path]:
     """Top-down view of each mission episode: the UAV's path, the benches (farm layout) and the
     target flowers, numbered in the order they were pollinated (grey x: not pollinated)."""
-    import matplotlib
+    import matplotlib  # the eval extra, needed only to draw
 
     matplotlib.use("Agg")
     import matplotlib.patches as patches
     import matplotlib.pyplot as plt
-
-    from skygrip_env import farm_layout as farm
 
     out.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -103,31 +99,3 @@ def plot_missions(logs: Sequence[EpisodeLog], results: Sequence[dict], out: Path
         plt.close(fig)
         paths.append(path_png)
     return paths
-
-
-def video_frame(env: gym.Env, obs=None) -> np.ndarray:
-    """Chase camera + the arm camera's RGB and depth side by side (``env`` renders ``rgb_array``).
-
-    The arm camera is rendered without noise, so no RNG is drawn: the episode is unchanged.
-    """
-    import cv2
-
-    chase = env.render()
-    rgb, depth = env.unwrapped.render_camera(noise=False)
-    height = chase.shape[0]
-    scale = height / rgb.shape[0]
-    size = (int(rgb.shape[1] * scale), height)
-    rgb = cv2.resize(rgb, size, interpolation=cv2.INTER_NEAREST)
-    depth_u8 = (np.clip(depth / 3.0, 0.0, 1.0) * 255).astype(np.uint8)
-    depth_rgb = cv2.applyColorMap(cv2.resize(depth_u8, size, interpolation=cv2.INTER_NEAREST),
-                                  cv2.COLORMAP_VIRIDIS)[..., ::-1]
-    return np.concatenate([chase, rgb, depth_rgb], axis=1)
-
-
-def write_video(frames: Sequence[np.ndarray], path: Path, fps: float) -> Path:
-    """Write ``frames`` as an mp4 at ``path`` (its folder is created)."""
-    import imageio
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    imageio.mimwrite(path, frames, fps=fps, macro_block_size=1)
-    return path

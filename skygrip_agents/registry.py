@@ -1,36 +1,53 @@
-"""Agents to score beside the expert, and ``make_agent``: an agent from its command-line name.
+"""The agent registry: every ``--agent`` spec parsed in one place, and the agent (factory) it names.
 
-Every agent has ``reset(seed)`` and ``act(obs) -> action``. Names: ``expert``
-(``expert:K=V,K=V`` sets :class:`~skygrip_agents.settings.ExpertSettings` fields),
-``random``, ``zero``, ``sb3:PATH`` (a saved stable-baselines3 model;
-``sb3:ALGO:PATH`` names the algorithm, else it is read from the run's ``args.yml``),
-``torch:PATH`` (a BC / DAgger ``policy.pt``, :mod:`skygrip_agents.imitation`)
-or ``pretrained:NAME`` (a policy shipped with the package for the env's id: ``rl``,
-the best RL policy, or an algorithm; see :mod:`skygrip_agents.pretrained`).
+A spec is ``KIND`` or ``KIND:ARGUMENT``:
+
+==================  ==========================================================================
+``expert``          the classical expert for the env (the mission expert on a mission);
+                    ``expert:K=V,K=V`` sets :class:`~skygrip_agents.expert.ExpertSettings`
+                    fields (values read as Python literals, e.g. ``expert:camera_margin=0``)
+``random``          uniform random actions (seeded per episode)
+``zero``            all-zero actions
+``sb3:PATH``        a saved stable-baselines3 model (``sb3:ALGO:PATH`` names the algorithm)
+``torch:PATH``      a BC / DAgger / student ``policy.pt``
+``pretrained:NAME`` a policy shipped for the env's id (``rl``, an algorithm, ``bc``, ...)
+``py:MOD:FACTORY``  a user's own agent: ``FACTORY(env)`` from the importable module ``MOD``
+                    (e.g. ``py:my_pkg.agents:make``) returning an :class:`~skygrip_agents.Agent`
+==================  ==========================================================================
+
+:class:`AgentSpec` is the spec as a picklable factory (``spec(env) -> agent``) that the
+evaluation runner (:func:`~skygrip_agents.evaluation.run_episodes`) builds agents with,
+here and in its worker processes; :func:`evaluate` scores a spec by name.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from skygrip_agents.cli import literal_value
-from skygrip_agents.hold_margin import aim_short, hold_margin_of
-from skygrip_env import ConfigError, check_choice, check_obs_frame, fine_features, heading_frame_obs
+from skygrip_agents.common.agent import Agent, SB3Predict
+from skygrip_agents.common.literals import literal_value
+from skygrip_agents.evaluation import AgentFactory, Evaluation, run_episodes
+from skygrip_agents.expert import ExpertSettings
+from skygrip_agents.learning import SB3Agent, policy_agent, policy_dir, pretrained_agent
+from skygrip_agents.mission import classical_expert
+from skygrip_agents.perception import DETECTOR_KINDS
+from skygrip_env import ConfigError, check_choice
 
-__all__ = ["RandomAgent", "ZeroAgent", "SB3Agent", "make_agent", "check_agent_name", "expert_overrides",
-           "AGENT_NAMES", "PERCEPTIONS", "make_pretrained"]
-
-AGENT_NAMES = ("expert", "expert:K=V,...", "random", "zero", "sb3:PATH", "torch:PATH", "pretrained:NAME")
-PERCEPTIONS = ("classical", "learned")  # the expert's detectors in obs_mode="rgbd"
+__all__ = ["AGENT_KINDS", "AgentSpec", "RandomAgent", "ZeroAgent", "check_agent_name", "evaluate",
+           "expert_overrides", "make_agent"]
 
 
-class RandomAgent:
+class RandomAgent(SB3Predict):
     """Uniform random actions from the env's action space (seeded per episode)."""
+
+    stateless = True
 
     def __init__(self, action_space: gym.spaces.Box) -> None:
         self.action_space = action_space
@@ -42,8 +59,10 @@ class RandomAgent:
         return self.action_space.sample()
 
 
-class ZeroAgent:
+class ZeroAgent(SB3Predict):
     """All-zero actions (in rates mode: 14 N thrust, zero rates, arm centred)."""
+
+    stateless = True
 
     def __init__(self, action_space: gym.spaces.Box) -> None:
         self.action_space = action_space
@@ -55,241 +74,163 @@ class ZeroAgent:
         return np.zeros(self.action_space.shape, dtype=np.float32)
 
 
-#: What an SB3 model loads without for playing: an off-policy model's replay buffer is not rebuilt
-#: (a HER buffer would need the training env; SB3 otherwise asserts "You must pass an environment").
-#: Keys a saved model lacks (PPO's) are ignored.
-_PLAY_ONLY = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_size": 1}
+@dataclass(frozen=True)
+class _Kind:
+    """One agent kind: how it is written, whether it takes an argument, how its argument is
+    checked (``check(argument, env_id)``) and how it is built (``build(argument, env, perception)``)."""
+
+    usage: str
+    takes_argument: bool
+    check: Callable[[str, str | None], None]
+    build: Callable[[str, gym.Env, str], Agent]
 
 
-class SB3Agent:
-    """A saved stable-baselines3 (or sb3-contrib ``tqc``) model, with the VecNormalize statistics beside it.
+def _no_check(argument: str, env_id: str | None) -> None:
+    pass
 
-    If the ``config.yml`` beside the model (train.py's) says ``obs_frame: heading``,
-    observations go through :func:`skygrip_env.heading_frame_obs` first, and with
-    ``fine_features: true`` then through :func:`skygrip_env.fine_features`, as they
-    did in training (the env itself stays the default one). A ``hold_margin`` (m) in it
-    moves the target fed to the model that far out along the flower's normal
-    (:mod:`skygrip_agents.hold_margin`; state observations only).
 
-    ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
-    folder's ``args.yml`` (written by train.py), else PPO is assumed. The statistics
-    are ``vecnormalize_final.pkl`` beside ``model.zip``, else ``vecnormalize.pkl``
-    (saved with ``best_model.zip``), if present (``stats=True``, the default); else
-    ``stats`` names the file (``None``: no normalization). A missing or unreadable
-    model raises :class:`skygrip_env.ConfigError`.
+def _check_sb3(argument: str, env_id: str | None) -> None:
+    _, sep, path = argument.partition(":")
+    candidates = [argument, f"{argument}.zip"] + ([path, f"{path}.zip"] if sep else [])
+    if not any(Path(c).is_file() for c in candidates):
+        raise ConfigError(f"agent sb3:{argument}: no model file {path if sep else argument}")
+
+
+def _check_torch(argument: str, env_id: str | None) -> None:
+    if not Path(argument).is_file():
+        raise ConfigError(f"agent torch:{argument}: no policy file {argument}")
+
+
+def _check_pretrained(argument: str, env_id: str | None) -> None:
+    if env_id is not None:
+        policy_dir(env_id, argument)  # an unknown name lists the shipped ones
+
+
+def _py_parts(argument: str) -> tuple[str, str]:
+    module, sep, factory = argument.rpartition(":")
+    if not sep or not module or not factory:
+        raise ConfigError(f"agent py:{argument}: expected py:MODULE:FACTORY (e.g. py:my_pkg.agents:make)")
+    return module, factory
+
+
+def _check_py(argument: str, env_id: str | None) -> None:
+    _py_factory(argument)
+
+
+def _py_factory(argument: str) -> Callable[[gym.Env], Any]:
+    module_name, name = _py_parts(argument)
+    try:
+        module = importlib.import_module(module_name)  # the user's module, named on the command line
+    except ImportError as exc:
+        raise ConfigError(f"agent py:{argument}: cannot import {module_name}: {exc}") from exc
+    factory = getattr(module, name, None)
+    if not callable(factory):
+        raise ConfigError(f"agent py:{argument}: {module_name} has no callable {name!r}")
+    return factory
+
+
+def _build_py(argument: str, env: gym.Env, perception: str) -> Agent:
+    agent = _py_factory(argument)(env)
+    if not isinstance(agent, Agent):
+        raise ConfigError(f"agent py:{argument}: {type(agent).__name__} is not an agent; it needs "
+                          "reset(seed) and act(obs) (skygrip_agents.Agent)")
+    return agent
+
+
+def _build_pretrained(argument: str, env: gym.Env, perception: str) -> Agent:
+    if env.spec is None:
+        raise ConfigError(f"agent pretrained:{argument}: the env has no registered id to pick a shipped "
+                          "policy by")
+    return pretrained_agent(argument, env.spec.id)
+
+
+#: Every agent kind, in the order the choices are listed.
+AGENT_KINDS: dict[str, _Kind] = {
+    "expert": _Kind("expert | expert:K=V,...", False,
+                    lambda argument, env_id: expert_overrides(f"expert:{argument}" if argument else "expert"),
+                    lambda argument, env, perception: classical_expert(
+                        env, perception, **expert_overrides(f"expert:{argument}" if argument else "expert"))),
+    "random": _Kind("random", False, _no_check, lambda argument, env, perception: RandomAgent(env.action_space)),
+    "zero": _Kind("zero", False, _no_check, lambda argument, env, perception: ZeroAgent(env.action_space)),
+    "sb3": _Kind("sb3:PATH", True, _check_sb3, lambda argument, env, perception: SB3Agent(argument)),
+    "torch": _Kind("torch:PATH", True, _check_torch, lambda argument, env, perception: policy_agent(argument)),
+    "pretrained": _Kind("pretrained:NAME", True, _check_pretrained, _build_pretrained),
+    "py": _Kind("py:MODULE:FACTORY", True, _check_py, _build_py),
+}
+
+
+def _parse(spec: str) -> tuple[str, str]:
+    """``(kind, argument)`` of an agent spec; ConfigError listing the choices for an unknown one."""
+    kind, sep, argument = spec.partition(":") if isinstance(spec, str) else ("", "", "")
+    entry = AGENT_KINDS.get(kind)
+    if entry is None or (entry.takes_argument and not argument) or (sep and not argument):
+        choices = ", ".join(k.usage for k in AGENT_KINDS.values())
+        raise ConfigError(f"agent {spec!r} is unknown; use {choices}")
+    return kind, argument
+
+
+def check_agent_name(spec: str, env_id: str | None = None) -> str:
+    """Return ``spec`` if it names an agent (see the module docstring), else raise ConfigError.
+
+    For ``sb3:`` / ``torch:`` the file must exist (it is not loaded here); for ``pretrained:NAME``
+    with ``env_id`` given, the policy must be shipped for it; for ``py:`` the factory must import.
     """
-
-    def __init__(self, spec: str, *, stats: Path | str | None | bool = True) -> None:
-        try:
-            import stable_baselines3  # noqa: F401
-        except ImportError as exc:
-            raise ConfigError(f"agent sb3:{spec} needs stable-baselines3 (pip install 'skygrip[train]')") \
-                from exc
-
-        algo, sep, path = spec.partition(":")
-        if not sep or not _is_algo(algo):
-            if sep and not Path(spec).exists():
-                raise ConfigError(f"agent sb3:{spec}: unknown algorithm {algo!r}; "
-                                  "use ppo, sac, td3, tqc, ...")
-            algo, path = self._algo_from_run(Path(spec)), spec
-        # stable-baselines3 also opens PATH.zip when PATH is given without its suffix.
-        if not (Path(path).is_file() or Path(f"{path}.zip").is_file()):
-            raise ConfigError(f"agent sb3:{spec}: no model file {path}")
-        cls = _algo_class(algo, f"agent sb3:{spec}")
-        try:
-            self.model = cls.load(path, device="cpu", custom_objects=_PLAY_ONLY)
-        except Exception as exc:  # a corrupted or foreign file: zip, JSON, pickle or torch errors
-            raise ConfigError(f"agent sb3:{spec}: cannot load {path} as a {algo.upper()} model: "
-                              f"{type(exc).__name__}: {exc}") from exc
-        self.algo = algo.lower()
-        self.obs_frame, self.fine_features, self.hold_margin = _obs_transforms_of(Path(path))
-        self._normalize = None
-        if stats is True:
-            name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
-            stats = Path(path).with_name(name)
-            stats = stats if stats.is_file() else None
-        if stats:
-            import pickle
-
-            try:
-                with open(stats, "rb") as f:
-                    self._normalize = pickle.load(f)
-            except Exception as exc:  # missing, truncated or not a pickle
-                raise ConfigError(f"agent sb3:{spec}: cannot read the normalization statistics {stats}: "
-                                  f"{type(exc).__name__}: {exc}") from exc
-
-    @staticmethod
-    def _algo_from_run(path: Path) -> str:
-        args = path.with_name("args.yml")
-        if args.is_file():
-            import yaml
-
-            try:
-                record = yaml.safe_load(args.read_text())
-            except yaml.YAMLError as exc:
-                raise ConfigError(f"cannot read {args}: {exc}") from exc
-            return str(record.get("algo", "ppo")) if isinstance(record, dict) else "ppo"
-        return "ppo"
-
-    def reset(self, seed: int | None = None) -> None:
-        pass
-
-    def act(self, obs) -> np.ndarray:
-        if self.hold_margin:
-            if isinstance(obs, dict):
-                raise ConfigError("a hold_margin applies to state observations (obs_mode='state')")
-            obs = aim_short(obs, self.hold_margin)
-        if self.obs_frame == "heading":
-            obs = heading_frame_obs(obs, _obs_mode_of(obs))
-        if self.fine_features:
-            obs = fine_features(obs)
-        if self._normalize is not None:
-            obs = self._normalize.normalize_obs(obs)
-        action, _ = self.model.predict(obs, deterministic=True)
-        return action
+    kind, argument = _parse(spec)
+    AGENT_KINDS[kind].check(argument, env_id)
+    return spec
 
 
-def _obs_transforms_of(model_path: Path) -> tuple[str, bool, float]:
-    """``(obs_frame, fine_features, hold_margin)`` of the run whose model is ``model_path`` (its
-    ``config.yml``), else ``("world", False, 0.0)``."""
-    config = model_path.with_name("config.yml")
-    if not config.is_file():
-        return "world", False, 0.0
-    import yaml
-
-    try:
-        params = yaml.safe_load(config.read_text())
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"cannot read {config}: {exc}") from exc
-    params = params if isinstance(params, dict) else {}
-    try:
-        margin = hold_margin_of(params)
-    except ConfigError as exc:
-        raise ConfigError(f"{config}: {exc}") from exc
-    return (check_obs_frame(str(params.get("obs_frame", "world"))), bool(params.get("fine_features", False)),
-            margin)
-
-
-def _obs_mode_of(obs) -> str:
-    """The SkyGrip obs_mode of one observation, from its structure."""
-    if isinstance(obs, dict):
-        return "goal" if "observation" in obs else "rgbd"
-    return "state"
-
-
-def _is_algo(name: str) -> bool:
-    import stable_baselines3 as sb3
-
-    return name.lower() == "tqc" or isinstance(getattr(sb3, name.upper(), None), type)
-
-
-def _algo_class(algo: str, what: str):
-    """The model class of ``algo`` (stable-baselines3's, or sb3-contrib's for ``tqc``)."""
-    from skygrip_agents.training import algo_class
-
-    try:
-        return algo_class(algo.lower())
-    except ConfigError as exc:
-        raise ConfigError(f"{what}: {exc} (from args.yml)") from None
-
-
-def check_agent_name(name: str, env_id: str | None = None) -> str:
-    """Return ``name`` if it names an agent (see :data:`AGENT_NAMES`), else raise ConfigError.
-
-    For ``sb3:...`` the model file must exist (it is not loaded here); for
-    ``pretrained:NAME`` with ``env_id`` given, the policy must be shipped for it.
-    """
-    if name in ("expert", "random", "zero"):
-        return name
-    if name.startswith("expert:"):
-        expert_overrides(name)
-        return name
-    if name.startswith("sb3:") and len(name) > 4:
-        spec = name[4:]
-        _, sep, path = spec.partition(":")
-        candidates = [spec, f"{spec}.zip"] + ([path, f"{path}.zip"] if sep else [])
-        if not any(Path(c).is_file() for c in candidates):
-            raise ConfigError(f"agent {name}: no model file {path if sep else spec}")
-        return name
-    if name.startswith("torch:") and len(name) > len("torch:"):
-        if not Path(name[6:]).is_file():
-            raise ConfigError(f"agent {name}: no policy file {name[6:]}")
-        return name
-    if name.startswith("pretrained:") and len(name) > len("pretrained:"):
-        if env_id is not None:
-            from skygrip_agents.pretrained import policy_dir
-
-            policy_dir(env_id, name.partition(":")[2])
-        return name
-    raise ConfigError(f"agent {name!r} is unknown; use expert, expert:K=V,..., random, zero, sb3:PATH, "
-                      "torch:PATH or pretrained:NAME")
-
-
-def make_pretrained(name: str, env_id: str):
-    """The shipped policy ``name`` (``rl``, an algorithm, ``bc``, ``dagger``) for ``env_id``: an
-    :class:`SB3Agent`, or a :class:`~skygrip_agents.imitation.TorchPolicyAgent` for a ``policy.pt``."""
-    from skygrip_agents.pretrained import policy_algo, policy_dir
-
-    folder = policy_dir(env_id, name)
-    if (folder / "policy.pt").is_file():
-        from skygrip_agents.imitation import policy_agent
-
-        return policy_agent(folder / "policy.pt")
-    stats = folder / "vecnormalize.pkl"
-    return SB3Agent(f"{policy_algo(folder)}:{folder / 'model.zip'}", stats=stats if stats.is_file() else None)
-
-
-def expert_overrides(name: str) -> dict[str, Any]:
-    """The :class:`~skygrip_agents.settings.ExpertSettings` fields an ``expert:K=V,K=V`` agent name
-    sets (values read as Python literals, e.g. ``expert:camera_margin=0,solve_every=2``); ``{}``
-    for plain ``expert``. A pair that is not ``K=V`` or names no field raises ConfigError."""
-    if name == "expert":
+def expert_overrides(spec: str) -> dict[str, Any]:
+    """The :class:`~skygrip_agents.expert.ExpertSettings` fields an ``expert:K=V,K=V`` spec sets (values
+    read as Python literals, e.g. ``expert:camera_margin=0,solve_every=2``); ``{}`` for plain
+    ``expert``. A pair that is not ``K=V`` or names no field raises ConfigError."""
+    if spec == "expert":
         return {}
-    from skygrip_agents.settings import ExpertSettings
-
-    fields = {f.name for f in dataclasses.fields(ExpertSettings)}
+    fields = set(ExpertSettings.field_names())
     overrides: dict[str, Any] = {}
-    for pair in name.partition(":")[2].split(","):
+    for pair in spec.partition(":")[2].split(","):
         key, sep, raw = pair.partition("=")
         if not sep or not key:
-            raise ConfigError(f"agent {name!r}: {pair!r} is not K=V (expert:K=V,K=V,...)")
+            raise ConfigError(f"agent {spec!r}: {pair!r} is not K=V (expert:K=V,K=V,...)")
         if key not in fields:
-            raise ConfigError(f"agent {name!r}: {key!r} is not an ExpertSettings field; "
+            raise ConfigError(f"agent {spec!r}: {key!r} is not an ExpertSettings field; "
                               f"choose from {', '.join(sorted(fields))}")
         overrides[key] = literal_value(raw)
     return overrides
 
 
-def make_agent(name: str, env: gym.Env, perception: str = "classical"):
-    """The agent called ``name`` for ``env``; ``perception`` is the expert's detector in obs_mode=rgbd."""
-    check_agent_name(name)
-    check_choice("perception", perception, PERCEPTIONS)
-    if name == "random":
-        return RandomAgent(env.action_space)
-    if name == "zero":
-        return ZeroAgent(env.action_space)
-    if name == "expert" or name.startswith("expert:"):
-        from skygrip_agents import ExpertAgent
+def make_agent(spec: str, env: gym.Env, perception: str = "classical") -> Agent:
+    """The agent ``spec`` names, for ``env``; ``perception`` is the expert's detector in obs_mode=rgbd."""
+    kind, argument = _parse(spec)
+    check_choice("perception", perception, DETECTOR_KINDS)
+    AGENT_KINDS[kind].check(argument, None)
+    return AGENT_KINDS[kind].build(argument, env, perception)
 
-        overrides = expert_overrides(name)
 
-        unwrapped = env.unwrapped
-        if hasattr(unwrapped, "num_distractors"):  # a mission (SkyGrip-Pollinate): flower after flower
-            from skygrip_agents.mission import MissionExpert
-            from skygrip_agents.settings import settings_for_env
+@dataclass(frozen=True)
+class AgentSpec:
+    """An agent spec as a picklable :class:`~skygrip_agents.evaluation.AgentFactory`: ``spec(env)`` is
+    :func:`make_agent` of ``name`` (and the expert's ``perception``)."""
 
-            settings = settings_for_env("SkyGrip-Approach-v0", **{"standoff": unwrapped.standoff,
-                                                                   "perception": perception, **overrides})
-            return MissionExpert.for_env(env, settings=settings)
-        return ExpertAgent.for_env(env.spec.id if env.spec else "", unwrapped.obs_mode, unwrapped.action_mode,
-                                   control_dt=unwrapped.control_dt, image_size=unwrapped.image_size,
-                                   **{"standoff": unwrapped.standoff, "perception": perception, **overrides})
-    if name.startswith("pretrained:"):
-        if env.spec is None:
-            raise ConfigError(f"agent {name}: the env has no registered id to pick a shipped policy by")
-        return make_pretrained(name.partition(":")[2], env.spec.id)
-    if name.startswith("torch:"):
-        from skygrip_agents.imitation import policy_agent
+    name: str
+    perception: str = "classical"
 
-        return policy_agent(name[6:])
-    return SB3Agent(name[4:])
+    def __post_init__(self) -> None:
+        _parse(self.name)
+        check_choice("perception", self.perception, DETECTOR_KINDS)
+
+    def __call__(self, env: gym.Env) -> Agent:
+        return make_agent(self.name, env, self.perception)
+
+
+def evaluate(env_id: str, agent: str | AgentFactory = "expert", episodes: int = 100, seed: int = 0,
+             env_kwargs: dict[str, Any] | None = None, *, perception: str = "classical", workers: int = 1,
+             video: bool = False, progress: bool = False) -> Evaluation:
+    """Score ``agent`` (a spec, see the module docstring, or an :class:`~skygrip_agents.evaluation.AgentFactory`)
+    on ``env_id`` with the 5 cm metric: :func:`~skygrip_agents.evaluation.run_episodes` on episodes
+    ``seed`` .. ``seed + episodes - 1``. A spec is checked against ``env_id`` before anything runs."""
+    if isinstance(agent, str):
+        check_agent_name(agent, env_id)  # a shipped policy's name is checked against env_id here
+        agent = AgentSpec(agent, perception)
+    return run_episodes(env_id, agent, episodes, seed, env_kwargs, workers=workers, video=video,
+                        progress=progress)

@@ -56,7 +56,15 @@ from skygrip_env.geometry import (
     yaw_of_quat,
     yaw_quat,
 )
-from skygrip_env.observation import ACTION_DIM, StateLayout, privileged_state, state_layout
+from skygrip_env.observation import (
+    ACTION_DIM,
+    MAX_MISSION_FLOWERS,
+    MissionLayout,
+    StateLayout,
+    mission_layout,
+    privileged_state,
+    state_layout,
+)
 from skygrip_env.registration import ENV_IDS, MISSION_IDS, TASK_IDS, register_envs, supported_obs_modes
 
 # Loaded on first use (MuJoCo, dm_control, GL): agents that only read observations never pay for them.
@@ -82,7 +90,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 __all__ = [
     # ids and envs
     "ENV_IDS", "TASK_IDS", "MISSION_IDS", "register_envs", "supported_obs_modes", "SkyGripEnv", "HoverEnv",
@@ -93,8 +101,9 @@ __all__ = [
     "SkyGripError", "ConfigError", "ActionError", "check_range", "check_choice", "check_int", "check_bool",
     # figures of the robot and the farm
     "robot_spec", "scene", "farm_layout",
-    # observation layout
-    "ACTION_DIM", "StateLayout", "state_layout", "privileged_state",
+    # observation layouts (the one-flower tasks; the mission's flower slots)
+    "ACTION_DIM", "StateLayout", "state_layout", "privileged_state", "MAX_MISSION_FLOWERS", "MissionLayout",
+    "mission_layout",
     # heading-frame observations (a wrapper for learned policies)
     "OBS_FRAMES", "HeadingFrame", "to_heading_frame", "heading_frame_obs", "check_obs_frame",
     "FINE_FEATURES", "FineFeatures", "fine_features", "wrap_observations",

@@ -26,7 +26,7 @@ of the fields that decide the last centimetres, ``tanh(target_rel / 0.1 m)`` and
 away, so a running normalization's scale is metres and a 1 cm error is a few
 hundredths of a standard deviation; the squashed copies keep it near 0.1 (their slope
 is 1 / scale at zero). Imitation (``--fine-features``) and the RL recipes
-(``fine_features: true`` in ``hyperparams/``) use the same ones.
+(``fine_features: true`` in a training recipe) use the same ones.
 """
 
 from __future__ import annotations

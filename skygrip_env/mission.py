@@ -19,14 +19,11 @@ from skygrip_env.core import SkyGripEnv
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import ConfigError, SkyGripError, check_choice, check_int, check_range
 from skygrip_env.geometry import pollination_point, yaw_quat
-from skygrip_env.observation import state_bounds
+from skygrip_env.observation import MAX_MISSION_FLOWERS, mission_layout, state_bounds
 
 LAYOUTS = ("farm", "random")
-MAX_MISSION_FLOWERS = 8
 MAX_DISTRACTORS = 8
-#: Per flower slot of the state observation: target - end-effector (3), facing normal (3),
-#: done flag (1), valid flag (1: the slot holds a target).
-SLOT_SIZE = 8
+_SLOTS = mission_layout("state")  # the state observation's flower slots
 _SLOT_LOW = np.array([-10.0] * 3 + [-1.0] * 3 + [0.0, 0.0], dtype=np.float32)
 _SLOT_HIGH = np.array([10.0] * 3 + [1.0] * 3 + [1.0, 1.0], dtype=np.float32)
 #: Episode time limit: MISSION_BASE_TIME + time_per_flower * num_flowers seconds.
@@ -339,10 +336,10 @@ class PollinateEnv(SkyGripEnv):
         if self.obs_mode != "state":
             return obs
         ee = self.data.site_xpos[self._ee_site]
-        slots = np.zeros((MAX_MISSION_FLOWERS, SLOT_SIZE), dtype=np.float32)
+        slots = np.zeros((_SLOTS.max_flowers, _SLOTS.slot_size), dtype=np.float32)
         n = self.num_flowers
-        slots[:n, 0:3] = np.clip(self._goals - ee, -10.0, 10.0)
-        slots[:n, 3:6] = self._normals
-        slots[:n, 6] = self._done
-        slots[:n, 7] = 1.0
+        slots[:n, _SLOTS.target_rel] = np.clip(self._goals - ee, -10.0, 10.0)
+        slots[:n, _SLOTS.target_normal] = self._normals
+        slots[:n, _SLOTS.done] = self._done
+        slots[:n, _SLOTS.valid] = 1.0
         return np.concatenate([obs, slots.reshape(-1)])

@@ -111,6 +111,57 @@ def state_layout(obs_mode: str) -> StateLayout:
     return StateLayout(obs_mode=obs_mode, size=max(s.stop for s in slices.values()), **slices)
 
 
+#: The most target flowers a mission (SkyGrip-Pollinate-v0) has: its state observation's slots.
+MAX_MISSION_FLOWERS = 8
+
+
+@dataclasses.dataclass(frozen=True)
+class MissionLayout:
+    """The mission's (SkyGrip-Pollinate-v0) state observation, ``obs_mode="state"``.
+
+    The first :attr:`slots_start` values are the one-flower state vector (:attr:`task`, the
+    ``"state"`` layout), its target fields on the *current* target (the nearest flower not
+    yet pollinated). Then :attr:`max_flowers` slots of :attr:`slot_size` values, one per
+    target flower in the env's order, unused ones zero: ``slot[target_rel]`` target -
+    end-effector (world, m), ``slot[target_normal]`` the flower's facing normal (world, unit),
+    ``slot[done]`` 1.0 once the flower is pollinated, ``slot[valid]`` 1.0 where the slot
+    holds a flower. :meth:`slots` gives the (max_flowers, slot_size) view of an observation.
+    """
+
+    task: StateLayout
+    max_flowers: int = MAX_MISSION_FLOWERS
+    slot_size: int = 8
+    target_rel: slice = dataclasses.field(default_factory=lambda: slice(0, 3))
+    target_normal: slice = dataclasses.field(default_factory=lambda: slice(3, 6))
+    done: int = 6
+    valid: int = 7
+
+    @property
+    def slots_start(self) -> int:
+        """Index of the first slot's first value."""
+        return self.task.size
+
+    @property
+    def size(self) -> int:
+        """The observation's length."""
+        return self.task.size + self.max_flowers * self.slot_size
+
+    def slots(self, obs: np.ndarray) -> np.ndarray:
+        """The slots of a mission state observation ``obs``: (max_flowers, slot_size)."""
+        return np.asarray(obs)[..., self.slots_start:self.size].reshape(
+            *np.shape(obs)[:-1], self.max_flowers, self.slot_size)
+
+
+@functools.cache
+def mission_layout(obs_mode: str = "state") -> MissionLayout:
+    """The :class:`MissionLayout` of the mission's state observation (``obs_mode="state"`` only: the
+    rgbd mission's state is the one-flower ``state_layout("rgbd")``, with no targets in it)."""
+    if obs_mode != "state":
+        raise ConfigError(f"mission_layout(obs_mode={obs_mode!r}): only obs_mode='state' carries the "
+                          "flowers' slots; the rgbd mission's state is state_layout('rgbd')")
+    return MissionLayout(task=state_layout("state"))
+
+
 # State-noise scales per field, multiplied by state_noise_std.
 _NOISE_SCALE = {"uav_pos": 1.0, "uav_quat": 0.2, "uav_vel": 2.0, "uav_rate": 5.0,
                 "arm_q": 0.2, "arm_qvel": 2.0, "ee_pos": 1.0, "target_rel": 1.0}

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 import yaml
 
-from skygrip_agents.callbacks import StartSpreadCurriculum, check_curriculum
+from skygrip_agents.learning import StartSpreadCurriculum, check_curriculum
 from skygrip_env import TASK_IDS, ConfigError
 
 
@@ -172,7 +172,7 @@ def test_a_resumed_curriculum_carries_on_from_its_file(tmp_path):
 @pytest.mark.slow
 def test_a_recipe_with_a_curriculum_trains_and_widens(tmp_path):
     """train() with a recipe's curriculum: starts at 0, widens as Hover's 0 s holds succeed."""
-    from skygrip_agents.training import train
+    from skygrip_agents.learning import train
 
     recipe = tmp_path / "ppo.yml"
     recipe.write_text(yaml.safe_dump({"SkyGrip-Hover-v0": {

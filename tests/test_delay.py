@@ -10,8 +10,7 @@ import pytest
 
 import skygrip_env  # noqa: F401
 from skygrip_agents import ExpertAgent
-from skygrip_agents.delay import MODEL_LAG_STEPS, CommandDelay
-from skygrip_agents.quad_model import QuadModel
+from skygrip_agents.control import MODEL_LAG_STEPS, CommandDelay, QuadModel
 from skygrip_env import ConfigError
 
 

@@ -16,7 +16,7 @@ def minari_dir(tmp_path, monkeypatch):
 
 
 def test_two_episode_dataset_loads_back_and_replays_exactly(minari_dir):
-    from skygrip_agents.demos import collect_demos, load_demos
+    from skygrip_agents.learning import collect_demos, load_demos
 
     collect_demos("SkyGrip-Align-v0", 2, "skygrip/align/unit-v0", seed=7, ref_episodes=1)
     dataset = load_demos("skygrip/align/unit-v0")
@@ -40,7 +40,7 @@ def test_two_episode_dataset_loads_back_and_replays_exactly(minari_dir):
 
 
 def test_existing_missing_and_corrupted_datasets_are_named(minari_dir):
-    from skygrip_agents.demos import collect_demos, load_demos
+    from skygrip_agents.learning import collect_demos, load_demos
 
     with pytest.raises(ConfigError, match="no Minari dataset 'skygrip/align/none-v0'.*collect_demos.py"):
         load_demos("skygrip/align/none-v0")
@@ -54,7 +54,7 @@ def test_existing_missing_and_corrupted_datasets_are_named(minari_dir):
 
 
 def test_rgbd_dataset_keeps_images_as_uint8(minari_dir):
-    from skygrip_agents.demos import collect_demos, load_demos
+    from skygrip_agents.learning import collect_demos, load_demos
 
     collect_demos("SkyGrip-Align-v0", 1, "skygrip/align/rgbd-v0", seed=2, ref_episodes=1,
                   env_kwargs={"obs_mode": "rgbd", "image_width": 32, "image_height": 24})

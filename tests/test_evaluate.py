@@ -11,10 +11,9 @@ from pathlib import Path
 import gymnasium as gym
 import pytest
 
-from skygrip_agents.baselines import make_agent
-from skygrip_agents.cli import parse_env_kwargs
-from skygrip_agents.evaluation import evaluate, write_json
-from skygrip_agents.statistics import wilson_interval
+from skygrip_agents import evaluate, make_agent
+from skygrip_agents.common import parse_env_kwargs, write_json
+from skygrip_agents.evaluation import wilson_interval
 from skygrip_env import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]

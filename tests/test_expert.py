@@ -10,8 +10,7 @@ import pytest
 
 import skygrip_env
 from skygrip_agents import ExpertAgent, ExpertSettings, settings_for_env
-from skygrip_agents.observer import DisturbanceObserver
-from skygrip_agents.quad_model import HOVER_ACTION, QuadModel
+from skygrip_agents.control import HOVER_ACTION, DisturbanceObserver, QuadModel
 from skygrip_env import ConfigError
 
 
@@ -205,7 +204,7 @@ def test_disturbance_observer_takes_the_first_steps_in_full():
 
 
 def test_agents_use_only_the_public_env_api():
-    """agents/ imports skygrip_env's public names only: no submodules, no underscored names."""
+    """skygrip_agents imports skygrip_env's public names only: no submodules, no underscored names."""
     import ast
     from pathlib import Path
 

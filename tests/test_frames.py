@@ -121,7 +121,7 @@ def test_bad_frame_and_bad_vector_are_named():
 def test_sb3_agent_applies_the_runs_heading_frame(tmp_path):
     from stable_baselines3 import PPO
 
-    from skygrip_agents.baselines import SB3Agent
+    from skygrip_agents.learning import SB3Agent
 
     env = HeadingFrame(gym.make("SkyGrip-Align-v0"))
     model = PPO("MlpPolicy", env, n_steps=64, batch_size=64, seed=0, device="cpu")
@@ -180,7 +180,7 @@ def test_fine_features_squash_target_and_velocity():
 def test_sb3_agent_applies_the_runs_fine_features(tmp_path):
     from stable_baselines3 import PPO
 
-    from skygrip_agents.baselines import SB3Agent
+    from skygrip_agents.learning import SB3Agent
     from skygrip_env import fine_features, wrap_observations
 
     env = wrap_observations(gym.make("SkyGrip-Approach-v0"), obs_frame="heading", fine_features=True)

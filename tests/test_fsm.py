@@ -8,13 +8,13 @@ import math
 
 import pytest
 
-from skygrip_agents.fsm import (
+from skygrip_agents.expert import (
+    FlowerFSM,
     FSMConfig,
     FSMConfigError,
     FSMInputError,
     FSMInputs,
     FSMState,
-    MissionFSM,
     Mode,
     Transition,
     transition,
@@ -353,10 +353,10 @@ def test_mode_values_are_names():
     assert Mode.HOLD == "HOLD" and str(Mode.HOLD) == "HOLD" and Mode("DONE") is Mode.DONE
 
 
-# --- MissionFSM ---------------------------------------------------------
+# --- FlowerFSM ---------------------------------------------------------
 
 
-def _mission(fsm: MissionFSM) -> list[Mode]:
+def _mission(fsm: FlowerFSM) -> list[Mode]:
     """A nominal mission at 50 Hz: acquire, approach, align, hold, done."""
     modes = []
     for k in range(400):
@@ -377,7 +377,7 @@ def _mission(fsm: MissionFSM) -> list[Mode]:
 
 
 def test_mission_fsm_runs_a_nominal_mission_and_logs():
-    fsm = MissionFSM()
+    fsm = FlowerFSM()
     modes = _mission(fsm)
     assert fsm.mode is Mode.DONE and fsm.mode.value == "DONE"
     assert [(e.from_mode, e.to_mode) for e in fsm.log] == [
@@ -395,7 +395,7 @@ def test_mission_fsm_runs_a_nominal_mission_and_logs():
 
 
 def test_mission_fsm_reset_is_deterministic():
-    fsm = MissionFSM()
+    fsm = FlowerFSM()
     first = _mission(fsm)
     log = list(fsm.log)
     fsm.reset()
@@ -404,7 +404,7 @@ def test_mission_fsm_reset_is_deterministic():
 
 
 def test_mission_fsm_reset_to_mode():
-    fsm = MissionFSM(FSMConfig(hold_duration=0.5), t0=3.0)
+    fsm = FlowerFSM(FSMConfig(hold_duration=0.5), t0=3.0)
     assert fsm.mode is Mode.SEARCH and fsm.state.entered_at == 3.0
     fsm.reset(t0=1.0, mode=Mode.ALIGN)
     assert fsm.step(seen(1.1, ee_error=0.01)) is Mode.HOLD

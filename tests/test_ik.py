@@ -8,7 +8,7 @@ import time
 import numpy as np
 import pytest
 
-from skygrip_agents import ik
+from skygrip_agents.control import ik
 from skygrip_env import quat_to_mat, robot_spec
 
 Q_LO, Q_HI = robot_spec.JOINT_RANGE

@@ -10,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
-from skygrip_agents import ik
+from skygrip_agents.control import ik
 from skygrip_env import quat_to_mat, state_layout
 
 _ENV_ID = "SkyGrip-Align-v0"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from skygrip_agents.imitation import TorchPolicyAgent, fit, load_policy, save_policy, train_bc, train_dagger
+from skygrip_agents.learning import TorchPolicyAgent, fit, load_policy, save_policy, train_bc, train_dagger
 from skygrip_env import ConfigError, state_layout
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,7 +77,7 @@ def test_dagger_writes_a_run_that_evaluate_py_scores(tmp_path):
 
 
 def test_bc_trains_from_a_minari_dataset(tmp_path, monkeypatch):
-    from skygrip_agents.demos import collect_demos
+    from skygrip_agents.learning import collect_demos
 
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path / "datasets"))
     collect_demos("SkyGrip-Align-v0", 2, "skygrip/align/bc-unit-v0", seed=11, ref_episodes=1)
@@ -112,7 +112,7 @@ def test_train_py_bc_needs_a_dataset(tmp_path):
 
 
 def test_shipped_torch_policies_are_listed_and_load(tmp_path):
-    from skygrip_agents.pretrained import available, policy_dir
+    from skygrip_agents.learning import available, policy_dir
 
     run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
     folder = tmp_path / "policies" / "SkyGrip-Hover-v0" / "dagger"
@@ -148,10 +148,10 @@ def test_expert_labelling_another_policy_estimates_from_what_was_flown():
 
 
 def test_fine_features_widen_the_input_and_round_trip(tmp_path):
-    from skygrip_agents.imitation import _prepare, _settings
+    from skygrip_agents.learning import FitSettings, policy_record, prepare_states
 
     states = _states(8)
-    plain, fine = _prepare(states, "heading"), _prepare(states, "heading", fine_features=True)
+    plain, fine = prepare_states(states, "heading"), prepare_states(states, "heading", fine_features=True)
     assert fine.shape == (8, plain.shape[1] + 6)
     np.testing.assert_array_equal(fine[:, :plain.shape[1]], plain)
     layout = state_layout("state")
@@ -159,7 +159,7 @@ def test_fine_features_widen_the_input_and_round_trip(tmp_path):
     assert np.all(np.abs(fine[:, -6:]) < 1.0)
     actions = np.zeros((8, 6), np.float32)
     policy, _ = fit(states, actions, epochs=2, fine_features=True)
-    settings = _settings("bc", "SkyGrip-Align-v0", "heading", (256, 256), {}, fine_features=True)
+    settings = policy_record("bc", "SkyGrip-Align-v0", "heading", FitSettings(), {}, fine_features=True)
     assert settings["obs_dim"] == fine.shape[1] and settings["fine_features"] is True
     save_policy(tmp_path / "policy.pt", policy, settings)
     agent = TorchPolicyAgent(tmp_path / "policy.pt")
@@ -181,8 +181,7 @@ def test_train_py_beta_is_for_dagger(tmp_path):
 
 
 def test_hold_margin_feeds_the_policy_a_target_moved_out_along_the_normal(tmp_path):
-    from skygrip_agents.imitation import aim_short, set_hold_margin
-    from skygrip_agents.pretrained import policy_dir
+    from skygrip_agents.learning import aim_short, policy_dir, set_hold_margin
 
     shipped = policy_dir("SkyGrip-Approach-v0", "dagger") / "policy.pt"
     set_hold_margin(shipped, tmp_path / "policy.pt", 0.03)
@@ -203,11 +202,10 @@ def test_hold_margin_feeds_the_policy_a_target_moved_out_along_the_normal(tmp_pa
 
 
 def test_hold_margin_out_of_range_is_refused(tmp_path):
-    from skygrip_agents.imitation import hold_margin_of, set_hold_margin
-    from skygrip_agents.pretrained import policy_dir
+    from skygrip_agents.learning import PolicyInputs, policy_dir, set_hold_margin
 
-    with pytest.raises(ConfigError, match=r"hold_margin=0.2 must be within \[0, 0.05\] m"):
-        hold_margin_of({"hold_margin": 0.2})
+    with pytest.raises(ConfigError, match=r"PolicyInputs.hold_margin=0.2 is out of range; allowed: \[0.0, 0.05\]"):
+        PolicyInputs.of({"hold_margin": 0.2})
     with pytest.raises(ConfigError, match="hold_margin=-0.01"):
         set_hold_margin(policy_dir("SkyGrip-Approach-v0", "dagger") / "policy.pt", tmp_path / "p.pt", -0.01)
     assert not (tmp_path / "p.pt").exists()
@@ -216,8 +214,7 @@ def test_hold_margin_out_of_range_is_refused(tmp_path):
 def test_a_held_policy_hovers_its_margin_further_out(tmp_path):
     """Flown to the end, the shipped Approach DAgger (3 cm margin) holds its end-effector 2-4 cm
     further out along the flower's normal than its weights with no margin, and still succeeds."""
-    from skygrip_agents.imitation import set_hold_margin
-    from skygrip_agents.pretrained import policy_dir
+    from skygrip_agents.learning import policy_dir, set_hold_margin
 
     shipped = policy_dir("SkyGrip-Approach-v0", "dagger") / "policy.pt"
     set_hold_margin(shipped, tmp_path / "plain.pt", 0.0)

@@ -12,15 +12,19 @@ import pytest
 import torch  # a test dependency (make test installs it): missing torch must fail, not skip
 
 import skygrip_env  # noqa: E402,F401  (registers the SkyGrip-* ids)
-from skygrip_agents.perception import DetectorUnavailableError, Perception, localize, make_detector, project  # noqa: E402
-from skygrip_agents.perception.learned import (  # noqa: E402
+from skygrip_agents.perception import (  # noqa: E402
     INPUT_SIZE,
     NUM_OUTPUTS,
     PACKAGED_WEIGHTS,
     STRIDE,
     CenterNet,
+    DetectorUnavailableError,
     LearnedDetector,
+    Perception,
     fold_batch_norm,
+    localize,
+    make_detector,
+    project,
 )
 from skygrip_env import (
     CameraRig,  # noqa: E402

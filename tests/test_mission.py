@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 import skygrip_env
-from skygrip_agents.mission import MissionExpert, MissionSettings
+from skygrip_agents.mission import MissionExpert, MissionSettings, RouteFollower, plan_route
 from skygrip_agents.perception import ClassicalDetector
-from skygrip_agents.route import RouteFollower, plan_route
 from skygrip_env import ConfigError, facing_yaw, standoff_uav_pos, yaw_quat
 from skygrip_env import farm_layout as farm
 
@@ -283,7 +282,7 @@ def test_mission_expert_finds_and_pollinates_flowers_from_the_camera():
 
 
 def test_evaluate_reports_mission_metrics(tmp_path):
-    from skygrip_agents.evaluation import evaluate, save_outputs
+    from skygrip_agents import evaluate, save_outputs
 
     run = evaluate(ID, "expert", episodes=1, seed=0, env_kwargs={"num_flowers": 2})
     summary = run.summary()
@@ -296,3 +295,24 @@ def test_evaluate_reports_mission_metrics(tmp_path):
     assert episode["time_per_flower_s"] == pytest.approx(episode["pollination_times_s"][-1] / 2)
     written = save_outputs(run, summary, plot_dir=tmp_path)
     assert (tmp_path / "mission_0.png") in written
+
+
+def test_the_mission_publishes_its_observation_slots():
+    """skygrip_env.mission_layout() names the slots the mission expert reads: one per target flower."""
+    from skygrip_env import ConfigError as EnvConfigError
+    from skygrip_env import mission_layout, state_layout
+
+    layout = mission_layout()
+    env = gym.make("SkyGrip-Pollinate-v0", num_flowers=3)
+    obs, info = env.reset(seed=2)
+    assert obs.shape == (layout.size,) == env.observation_space.shape
+    assert layout.slots_start == state_layout("state").size
+    slots = layout.slots(obs)
+    assert slots.shape == (layout.max_flowers, layout.slot_size)
+    assert list(slots[:, layout.valid]) == [1.0] * 3 + [0.0] * (layout.max_flowers - 3)
+    ee = info["ee_pos"]
+    np.testing.assert_allclose(ee + slots[:3, layout.target_rel], info["flower_targets"], atol=1e-5)
+    assert not slots[:3, layout.done].any()
+    with pytest.raises(EnvConfigError, match="only obs_mode='state'"):
+        mission_layout("rgbd")
+    env.close()

@@ -7,9 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from skygrip_agents import mppi_kernels as kern
-from skygrip_agents.mppi import MPPI, MPPIConfigError, MPPICost, MPPISettings
-from skygrip_agents.quad_model import HOVER_ACTION, QuadModel, model_params
+from skygrip_agents.control import HOVER_ACTION, MPPI, MPPIConfigError, MPPICost, MPPISettings, QuadModel, model_params
+from skygrip_agents.control import mppi_kernels as kern
 
 GOAL = np.array([0.0, 0.0, 1.0])
 
@@ -182,7 +181,7 @@ def test_settings_validation_names_the_parameter(kwargs: dict, name: str) -> Non
 
 
 def test_cost_validation_names_the_weight() -> None:
-    with pytest.raises(MPPIConfigError, match="cost.tilt"):
+    with pytest.raises(MPPIConfigError, match="MPPICost.tilt"):
         MPPICost(tilt=-1.0)
     with pytest.raises(ValueError):  # MPPIConfigError is a ValueError
         MPPICost(position=float("nan"))
@@ -207,7 +206,7 @@ def test_state_shape_is_checked() -> None:
 def test_plate_clearance_along_a_trajectory_is_the_nearest_corners_least_distance() -> None:
     """Each row: n . (p + R r) less the plate's half sides projected on n, with R from the
     row's quaternion; the result is the smallest over the rows."""
-    from skygrip_agents.mppi import plate_clearance_along
+    from skygrip_agents.control import plate_clearance_along
     from skygrip_env import quat_to_mat
 
     rng = np.random.default_rng(3)
@@ -226,7 +225,7 @@ def test_plate_clearance_along_a_trajectory_is_the_nearest_corners_least_distanc
 def test_plan_clearance_is_where_the_plan_takes_the_plate() -> None:
     """inf before a plan; a plan holding still expects the plate where it is, a plan toward
     the plane expects it nearer, the more so the further along the plan it looks."""
-    from skygrip_agents.mppi import plate_clearance_along
+    from skygrip_agents.control import plate_clearance_along
 
     normal, start = np.array([1.0, 0.0, 0.0]), QuadModel.hover_state(GOAL)
     point = GOAL + np.array([0.5, 0.0, 0.0])  # the plane 0.5 m ahead of the vehicle, facing it

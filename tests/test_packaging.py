@@ -13,6 +13,7 @@ from pathlib import Path
 
 import gymnasium as gym
 import pytest
+import yaml
 
 import skygrip_env
 
@@ -75,8 +76,12 @@ def test_wheel_top_level_names_are_the_projects_own(built_wheel):
     assert top == {"skygrip_env", "skygrip_agents"}, top
     assert not [n for n in names if n.endswith(".pth")]
     for part in ("skygrip_env/assets/farm.xml", "skygrip_env/assets/quadrotor.xml", "skygrip_env/py.typed",
-                 "skygrip_agents/py.typed", "skygrip_agents/perception/weights/center_net.pt"):
+                 "skygrip_agents/py.typed", "skygrip_agents/perception/weights/center_net.pt",
+                 "skygrip_agents/learning/recipes/ppo.yml", "skygrip_agents/learning/policies/index.yml"):
         assert part in names, part
+    # Every subpackage of the tree is in the wheel (pyproject lists them by name).
+    packages = {str(p.parent.relative_to(REPO)) for p in (REPO / "skygrip_agents").rglob("__init__.py")}
+    assert packages <= {n.rsplit("/", 1)[0] for n in names if n.endswith("/__init__.py")}, packages
 
 
 @pytest.mark.slow
@@ -127,3 +132,33 @@ def test_agents_import_without_mujoco_or_dm_control():
 def test_lazy_api_names_resolve():
     for name in skygrip_env.__all__:
         assert getattr(skygrip_env, name) is not None, name
+
+
+_TRAIN = textwrap.dedent("""
+    import sys
+    sys.path[:0] = [{target!r}]
+    sys.path.append({purelib!r})
+    from importlib.metadata import entry_points
+    (script,) = [e for e in entry_points(group="console_scripts") if e.name == "skygrip-train"]
+    assert script.value == "skygrip_agents.cli.train:main", script.value
+    import skygrip_agents
+    assert skygrip_agents.__file__.startswith({target!r}), skygrip_agents.__file__
+    sys.argv = ["skygrip-train", "--algo", "ppo", "--env", "SkyGrip-Hover-v0", "--timesteps", "256",
+                "--no-progress", "--out", "runs"]
+    script.load()()
+""")
+
+
+@pytest.mark.slow
+def test_installed_wheel_trains_from_its_packaged_recipe(installed_wheel, tmp_path):
+    """An installed SkyGrip (no repository in sight) finds its recipes: skygrip-train runs from there."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    env.setdefault("MUJOCO_GL", "egl")
+    code = _TRAIN.format(target=str(installed_wheel), purelib=sysconfig.get_paths()["purelib"])
+    result = subprocess.run([sys.executable, "-S", "-c", code], cwd=tmp_path, env=env,
+                            capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stderr[-3000:]
+    (run,) = (tmp_path / "runs" / "ppo").glob("SkyGrip-Hover-v0_*")
+    assert (run / "model.zip").is_file()
+    config = yaml.safe_load((run / "config.yml").read_text())
+    assert config["env_kwargs"] == {"terminate_on_success": False}  # the packaged recipe's Hover section

@@ -15,6 +15,7 @@ import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
 from skygrip_agents.perception import (
     ClassicalDetector,
     ClassicalDetectorSettings,
+    Detection,
     DetectorUnavailableError,
     FlowerObservation,
     LocalizerSettings,
@@ -28,7 +29,6 @@ from skygrip_agents.perception import (
     project,
     robust_depth,
 )
-from skygrip_agents.perception.detection import Detection
 from skygrip_env import CameraRig, ConfigError
 from skygrip_env import robot_spec as spec
 
@@ -112,9 +112,9 @@ def test_make_detector_kinds(rig):
     assert isinstance(make_detector("classical"), ClassicalDetector)
     with pytest.raises(ConfigError, match="choose one of"):
         make_detector("yolo")
-    # The learned detector ships with the package (weights in agents/perception/weights/, torch a
+    # The learned detector ships with the package (weights in skygrip_agents/perception/weights/, torch a
     # test dependency): it must build, not raise DetectorUnavailableError, and must find the flower.
-    from skygrip_agents.perception.learned import PACKAGED_WEIGHTS, LearnedDetector
+    from skygrip_agents.perception import PACKAGED_WEIGHTS, LearnedDetector
 
     assert PACKAGED_WEIGHTS.is_file(), PACKAGED_WEIGHTS
     learned = make_detector("learned")

@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 import yaml
 
-from skygrip_agents import pretrained
-from skygrip_agents.baselines import SB3Agent, check_agent_name, make_agent
-from skygrip_agents.evaluation import evaluate
+from skygrip_agents import check_agent_name, evaluate, make_agent
+from skygrip_agents.learning import SB3Agent, pretrained
 from skygrip_env import ENV_IDS, ConfigError
 
 HOVER = "SkyGrip-Hover-v0"

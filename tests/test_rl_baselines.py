@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
+from skygrip_agents.learning import recipe_path
 from skygrip_env import ConfigError
 
 _SPEC = importlib.util.spec_from_file_location(
@@ -33,10 +34,9 @@ def test_recipe_names():
         rl_baselines.parse_recipe("ppo")
     with pytest.raises(ConfigError, match="env 'SkyGrip-Nope-v0' is unknown"):
         rl_baselines.parse_recipe("ppo:SkyGrip-Nope-v0")
-    # Every recipe of the table has its hyperparameter file.
-    root = Path(__file__).resolve().parents[1] / "hyperparams"
+    # Every recipe of the table has its packaged hyperparameter file.
     for algo, _ in rl_baselines.RECIPES:
-        assert (root / f"{algo}.yml").is_file(), algo
+        assert recipe_path(algo).is_file(), algo
 
 
 def test_find_run_takes_the_newest_matching_folder(tmp_path):

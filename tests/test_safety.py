@@ -10,11 +10,17 @@ import numpy as np
 import pytest
 
 from skygrip_agents import ExpertAgent
-from skygrip_agents.fsm import FSMConfig, Mode
-from skygrip_agents.guidance import Guidance, Target
-from skygrip_agents.mppi import MPPI, MPPICost, MPPISettings
-from skygrip_agents.quad_model import QuadModel
-from skygrip_agents.settings import ExpertSettings, settings_for_env
+from skygrip_agents.control import MPPI, MPPICost, MPPISettings, QuadModel
+from skygrip_agents.expert import (
+    WEIGHT,
+    ExpertSettings,
+    FSMConfig,
+    Guidance,
+    Mode,
+    RecoverReflex,
+    Target,
+    settings_for_env,
+)
 from skygrip_env import ConfigError, quat_to_mat, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
@@ -62,7 +68,7 @@ def test_barrier_inputs_are_checked():
         mppi.set_barrier(np.array([1.0, 0.0, 0.0]), np.zeros(3), scale=-1.0)
     with pytest.raises(ValueError, match="offset"):
         mppi.set_end_effector(np.array([0.1, np.nan, 0.0]))
-    with pytest.raises(ValueError, match="cost.approach_barrier"):
+    with pytest.raises(ValueError, match="MPPICost.approach_barrier"):
         MPPICost(approach_barrier=-1.0)
 
 
@@ -292,13 +298,14 @@ def test_the_fsm_sees_the_clearance_less_the_coming_swing():
     assert pushed.ee_clearance < FSMConfig().min_ee_clearance  # so the FSM goes to RECOVER
 
 
-def _escape(agent: ExpertAgent, quat, vz: float, climb: float) -> np.ndarray:
+def _escape(reflex: RecoverReflex, quat, vz: float, climb: float, target: Target | None = None,
+            force=(0.0, 0.0, 0.0)) -> np.ndarray:
     x = np.concatenate([[0.0, 0.0, 1.5], [0.0, 0.0, vz], quat, np.zeros(3)])
-    return agent._escape_command(x, climb, x[0:3] + EE)
+    return reflex.climb_command(x, climb, target, x[0:3] + EE, np.asarray(force))
 
 
 def test_recover_climb_is_level_and_arrives_at_rest():
-    agent = ExpertAgent(settings_for_env("SkyGrip-Align-v0"), "state", "rates", 0.02)
+    agent = RecoverReflex(settings_for_env("SkyGrip-Align-v0"))
     hover = spec.thrust_to_action(spec.HOVER_THRUST)
     # From rest, far below its height: more than hover thrust, no body rates when level.
     u = _escape(agent, np.array([1.0, 0.0, 0.0, 0.0]), 0.0, 0.25)
@@ -309,6 +316,26 @@ def test_recover_climb_is_level_and_arrives_at_rest():
     assert u[2] > 0.1 and abs(u[1]) < 1e-9 and u[3] == 0.0
     # Rising fast near its height: less than hover thrust (it brakes).
     assert _escape(agent, np.array([1.0, 0.0, 0.0, 0.0]), 1.5, 0.02)[0] < hover
+
+
+def test_the_climb_leans_away_only_as_far_as_the_plates_clearance_affords():
+    """Pushed toward the flower, the climb leans away against the push, but never so far that the
+    arm's tip (ARM_HANG below the body) would swing within 1.5 cm of the flower's plane."""
+    settings = settings_for_env("SkyGrip-Align-v0")
+    reflex = RecoverReflex(settings)
+    normal = np.array([-1.0, 0.0, 0.0])  # the flower faces -x: a push along +x pushes toward it
+    plate = np.zeros(3)
+    push = np.array([3.0, 0.0, 0.0])
+    # The face stands standoff (4 cm) behind the target, along the normal.
+    far = Target(np.array([0.42, 0.0, 0.0]), normal)  # the plate 46 cm in front of the face: room to lean
+    near = Target(np.array([-0.03, 0.0, 0.0]), normal)  # the plate 1 cm in front of the face
+    assert reflex.affordable_lean(far, plate, push) == pytest.approx(np.arctan2(3.0, WEIGHT))
+    assert reflex.affordable_lean(near, plate, push) == 0.0
+    assert reflex.affordable_lean(far, plate, -push) == 0.0  # a push away from it takes no lean
+    level = np.array([1.0, 0.0, 0.0, 0.0])
+    pitched_away = _escape(reflex, level, 0.0, 0.25, far, push)
+    assert pitched_away[2] < -0.05  # a nose-up pitch rate: body z tilts away from the flower (-x)
+    np.testing.assert_allclose(_escape(reflex, level, 0.0, 0.25, near, push)[1:], 0.0, atol=1e-12)
 
 
 def test_level_climb_saves_the_start_in_a_gust_toward_the_flower():
@@ -323,7 +350,7 @@ def test_level_climb_saves_the_start_in_a_gust_toward_the_flower():
 
 
 def test_barrier_raises_the_position_weight_by_its_scale_and_clear_restores_it():
-    from skygrip_agents import mppi_kernels as kern
+    from skygrip_agents.control import mppi_kernels as kern
 
     cost = MPPICost(position=50.0, barrier_position=100.0)
     mppi = MPPI(MPPISettings(num_samples=16, horizon=4, cost=cost))
@@ -425,27 +452,28 @@ def test_recover_swings_the_arm_aside_when_the_climb_would_sweep_the_plate_acros
 
 
 def test_the_swing_picks_the_side_the_plate_is_on_and_only_in_front_of_the_flower():
-    agent = ExpertAgent(settings_for_env("SkyGrip-Align-v0"), "state", "rates", 0.02)
+    settings = settings_for_env("SkyGrip-Align-v0")
+    reflex = RecoverReflex(settings)
     normal = np.array([1.0, 0.0, 0.0])  # the flower faces +x: a vehicle facing it looks along -x
-    agent._target = Target(np.array([0.0, 0.0, 1.2]), normal)
+    target = Target(np.array([0.0, 0.0, 1.2]), normal)
     facing = np.array([0.0, 0.0, 0.0, 1.0])  # yaw 180 deg: body +y is world -y
     rest = np.zeros(2)
-    swing = agent.settings.escape_swing
+    swing = settings.escape_swing
     assert swing == 0.5
     # The plate 3 cm in front of the flower's face, 5 cm toward world +y (body -y) and 5 cm below
     # the target: swing toward body -y.
-    face_x = -agent.settings.standoff
+    face_x = -settings.standoff
     ee = np.array([face_x + 0.03, 0.05, 1.15])
-    np.testing.assert_allclose(agent._swing_aside(rest, ee, facing), [-swing, 0.0])
-    np.testing.assert_allclose(agent._swing_aside(rest, ee + [0.0, -0.2, 0.0], facing), [-swing, 0.0])  # held
-    agent._swing_side = 0.0
-    np.testing.assert_allclose(agent._swing_aside(rest, ee * [1, -1, 1], facing), [swing, 0.0])
-    agent._swing_side = 0.0
+    np.testing.assert_allclose(reflex.swing(rest, ee, facing, target), [-swing, 0.0])
+    np.testing.assert_allclose(reflex.swing(rest, ee + [0.0, -0.2, 0.0], facing, target), [-swing, 0.0])  # held
+    reflex.release()
+    np.testing.assert_allclose(reflex.swing(rest, ee * [1, -1, 1], facing, target), [swing, 0.0])
+    reflex.release()
     for far in (ee + [0.1, 0.0, 0.0], ee + [0.0, 0.25, 0.0]):  # 8+ cm out, 20+ cm across: no swing
-        np.testing.assert_allclose(agent._swing_aside(rest, far, facing), rest)
-    off = ExpertAgent(settings_for_env("SkyGrip-Align-v0", escape_swing=0.0), "state", "rates", 0.02)
-    off._target = agent._target
-    np.testing.assert_allclose(off._swing_aside(rest, ee, facing), rest)
+        np.testing.assert_allclose(reflex.swing(rest, far, facing, target), rest)
+    np.testing.assert_allclose(reflex.swing(rest, ee, facing, None), rest)  # no target: nothing to swing from
+    off = RecoverReflex(settings_for_env("SkyGrip-Align-v0", escape_swing=0.0))
+    np.testing.assert_allclose(off.swing(rest, ee, facing, target), rest)
     with pytest.raises(ConfigError, match="escape_swing"):
         ExpertSettings(escape_swing=2.0)
 

@@ -7,9 +7,8 @@ from pathlib import Path
 
 import pytest
 
-from skygrip_agents.evaluation import evaluate
-from skygrip_agents.selection import candidates, select_checkpoint
-from skygrip_agents.training import train
+from skygrip_agents import evaluate
+from skygrip_agents.learning import candidates, select_checkpoint, train
 from skygrip_env import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]

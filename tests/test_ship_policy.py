@@ -34,7 +34,7 @@ def test_hold_margin_ships_the_runs_weights_with_the_margin(tmp_path, monkeypatc
     import torch
     import yaml
 
-    from skygrip_agents.imitation import TorchPolicyAgent, train_dagger
+    from skygrip_agents.learning import TorchPolicyAgent, train_dagger
     from skygrip_env import ConfigError
 
     monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")
@@ -70,9 +70,7 @@ def test_hold_margin_ships_with_an_sb3_run_and_moves_the_target_it_sees(tmp_path
     import numpy as np
     import yaml
 
-    from skygrip_agents.baselines import SB3Agent
-    from skygrip_agents.hold_margin import aim_short
-    from skygrip_agents.pretrained import policy_dir
+    from skygrip_agents.learning import SB3Agent, aim_short, policy_dir
 
     monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")
     shipped = policy_dir("SkyGrip-Approach-v0", "ppo")
@@ -100,8 +98,7 @@ def test_sb3_agent_refuses_a_bad_hold_margin_in_its_config(tmp_path):
     import pytest
     import yaml
 
-    from skygrip_agents.baselines import SB3Agent
-    from skygrip_agents.pretrained import policy_dir
+    from skygrip_agents.learning import SB3Agent, policy_dir
     from skygrip_env import ConfigError
 
     shipped = policy_dir("SkyGrip-Hover-v0", "ppo")
@@ -109,7 +106,8 @@ def test_sb3_agent_refuses_a_bad_hold_margin_in_its_config(tmp_path):
         shutil.copyfile(shipped / name, tmp_path / name)
     config = yaml.safe_load((shipped / "config.yml").read_text())
     (tmp_path / "config.yml").write_text(yaml.safe_dump({**config, "hold_margin": 0.3}))
-    with pytest.raises(ConfigError, match=r"config.yml: hold_margin=0.3 must be within \[0, 0.05\] m"):
+    with pytest.raises(ConfigError, match=r"config.yml: PolicyInputs.hold_margin=0.3 is out of range; "
+                                          r"allowed: \[0.0, 0.05\]"):
         SB3Agent(str(tmp_path / "model.zip"))
 
 
@@ -118,9 +116,8 @@ def test_a_student_ships_with_the_reflex_and_the_track_check(tmp_path, monkeypat
     import torch
     import yaml
 
-    from skygrip_agents.imitation import set_settings
-    from skygrip_agents.pretrained import policy_dir
-    from skygrip_agents.student import CNNPolicy, StudentAgent
+    from skygrip_agents.learning import CNNPolicy, policy_dir, set_settings
+    from skygrip_agents.learning.student import StudentAgent
     from skygrip_env import ConfigError
 
     monkeypatch.setattr(ship_policy, "POLICIES", tmp_path / "policies")

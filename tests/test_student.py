@@ -17,13 +17,13 @@ from skygrip_env import ConfigError, privileged_state, state_layout
 
 torch = pytest.importorskip("torch")
 
-from skygrip_agents.student import (  # noqa: E402
+from skygrip_agents.learning import CNNPolicy  # noqa: E402
+from skygrip_agents.learning.student import (  # noqa: E402
     IMAGE_SIZE,
-    CNNPolicy,
+    FrameBuffer,
     StudentAgent,
-    _aux_target,
-    _Buffer,
-    _fit,
+    aux_target,
+    fit_round,
     in_view,
     preprocess,
     train_student,
@@ -95,7 +95,7 @@ def test_fitting_lowers_the_loss_on_the_teachers_steps(visibility, near_weight):
 
     env = gym.make("SkyGrip-Align-v0", obs_mode="rgbd")
     teacher = ExpertAgent.for_env("SkyGrip-Align-v0")
-    data = _Buffer()
+    data = FrameBuffer()
     obs, info = env.reset(seed=3)
     for step in range(60):
         privileged = privileged_state(obs, info)
@@ -108,9 +108,9 @@ def test_fitting_lowers_the_loss_on_the_teachers_steps(visibility, near_weight):
     policy = CNNPolicy(visibility=visibility)
     options = dict(batch_size=32, control_batch_size=64, learning_rate=1e-3, weight_decay=0.0,
                    near_weight=near_weight)
-    _, first, first_aux, first_seen = _fit(policy, data, seed=0, steps_per_round=1, control_steps_per_round=1,
+    _, first, first_aux, first_seen = fit_round(policy, data, seed=0, steps_per_round=1, control_steps_per_round=1,
                                            **options)
-    _, last, last_aux, last_seen = _fit(policy, data, seed=0, steps_per_round=150,
+    _, last, last_aux, last_seen = fit_round(policy, data, seed=0, steps_per_round=150,
                                         control_steps_per_round=300, **options)
     assert last < 0.5 * first and last_aux < first_aux
     if visibility:
@@ -188,7 +188,7 @@ def test_student_arguments_are_checked(tmp_path):
         train_student("SkyGrip-Align-v0", env_kwargs={"obs_mode": "state"}, out=tmp_path)
     with pytest.raises(ConfigError, match="report seeds"):
         train_student("SkyGrip-Align-v0", seed=99_000, out=tmp_path)
-    with pytest.raises(ConfigError, match="unknown option"):
+    with pytest.raises(ConfigError, match="unknown StudentTraining field.*'epochs'"):
         train_student("SkyGrip-Align-v0", epochs=3, out=tmp_path)
     with pytest.raises(ConfigError, match="near_weight=-1"):
         train_student("SkyGrip-Align-v0", near_weight=-1, out=tmp_path)
@@ -198,14 +198,14 @@ def test_student_arguments_are_checked(tmp_path):
     assert proc.returncode != 0 and "--epochs is for bc and dagger" in proc.stderr, proc.stderr
 
 
-POLICIES = ROOT / "agents" / "policies"
+POLICIES = ROOT / "skygrip_agents" / "learning" / "policies"
 
 
 @pytest.mark.parametrize("env_id, name", [("SkyGrip-Align-v0", "dagger"), ("SkyGrip-Approach-v0", "bc")])
 def test_a_state_controller_acts_as_its_policy_on_the_same_target(env_id, name):
     """control(state, target) with a state controller is the state policy's action on the state vector
     with that target (world frame in, heading frame inside; the Approach BC has the fine features)."""
-    from skygrip_agents.imitation import TorchPolicyAgent, load_policy
+    from skygrip_agents.learning import TorchPolicyAgent, load_policy
 
     path = POLICIES / env_id / name / "policy.pt"
     state_policy, settings = load_policy(path)
@@ -217,7 +217,7 @@ def test_a_state_controller_acts_as_its_policy_on_the_same_target(env_id, name):
     for _ in range(5):
         privileged = privileged_state(obs, info)
         _, _, state = preprocess(obs)
-        target = torch.as_tensor(_aux_target(privileged))[None]
+        target = torch.as_tensor(aux_target(privileged))[None]
         with torch.no_grad():
             action = student.control(torch.as_tensor(state)[None], target)[0].numpy()
         np.testing.assert_allclose(action, reference.act(privileged), atol=1e-5)
@@ -225,7 +225,7 @@ def test_a_state_controller_acts_as_its_policy_on_the_same_target(env_id, name):
 
 
 def test_student_with_a_controller_trains_only_perception_and_ships_the_controller(tmp_path):
-    from skygrip_agents.imitation import load_policy
+    from skygrip_agents.learning import load_policy
 
     path = POLICIES / "SkyGrip-Align-v0" / "dagger" / "policy.pt"
     run = train_student("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, steps_per_round=3,
@@ -264,7 +264,7 @@ def test_student_controller_is_checked(tmp_path):
 
 
 def test_scan_action_hovers_level_and_turns():
-    from skygrip_agents.student import SCAN_YAW_RATE, scan_action
+    from skygrip_agents.learning.student import SCAN_YAW_RATE, scan_action
     from skygrip_env import yaw_of_quat
 
     layout = state_layout("rgbd")
@@ -283,7 +283,7 @@ def test_scan_action_hovers_level_and_turns():
 
 
 def test_student_with_scan_looks_around_until_the_first_sighting():
-    from skygrip_agents.student import scan_action
+    from skygrip_agents.learning.student import scan_action
 
     policy = CNNPolicy(visibility=True)
     agent = StudentAgent(policy=policy, settings={"scan": True})
@@ -302,7 +302,8 @@ def test_student_with_scan_looks_around_until_the_first_sighting():
 
 
 def test_student_hold_margin_feeds_control_its_track_moved_out_along_the_normal():
-    from skygrip_agents.student import aim_short, preprocess
+    from skygrip_agents.learning.student import aim_target_short as aim_short
+    from skygrip_agents.learning.student import preprocess
 
     torch.manual_seed(0)
     policy = CNNPolicy(visibility=True)
@@ -317,12 +318,12 @@ def test_student_hold_margin_feeds_control_its_track_moved_out_along_the_normal(
         plain = policy.control(torch.as_tensor(state)[None], torch.as_tensor(target)[None])
     np.testing.assert_allclose(held.act(obs), want[0].numpy(), atol=1e-6)
     assert not np.allclose(want, plain)
-    with pytest.raises(ConfigError, match="hold_margin=0.1 must be within"):
+    with pytest.raises(ConfigError, match=r"StudentSettings.hold_margin=0.1 is out of range; allowed: \[0.0, 0.05\]"):
         StudentAgent(policy=policy, settings={"hold_margin": 0.1})
 
 
 def test_plate_clearance_from_depth_is_the_distance_to_the_nearest_seen_point():
-    from skygrip_agents.student import PLATE_DEPTH, plate_clearance
+    from skygrip_agents.learning.student import PLATE_DEPTH, plate_clearance
 
     wall = np.full((120, 160, 1), PLATE_DEPTH + 0.05, np.float32)  # a wall 5 cm ahead of the plate
     assert plate_clearance(wall) == pytest.approx(0.05, abs=1e-6)
@@ -339,7 +340,7 @@ def test_plate_clearance_from_depth_is_the_distance_to_the_nearest_seen_point():
 
 
 def test_escape_action_climbs_level():
-    from skygrip_agents.student import escape_action
+    from skygrip_agents.learning.student import escape_action
 
     layout = state_layout("rgbd")
     env = gym.make("SkyGrip-Hover-v0", **QUIET)
@@ -355,7 +356,7 @@ def test_escape_action_climbs_level():
 
 
 def test_student_clearance_reflex_climbs_when_the_plate_nears_what_it_sees():
-    from skygrip_agents.student import PLATE_DEPTH, REFLEX_STEPS, escape_action
+    from skygrip_agents.learning.student import PLATE_DEPTH, REFLEX_STEPS, escape_action
 
     policy = CNNPolicy(visibility=True)
     agent = StudentAgent(policy=policy, settings={"clearance_reflex": 0.01})
@@ -375,13 +376,14 @@ def test_student_clearance_reflex_climbs_when_the_plate_nears_what_it_sees():
     agent.act(at(0.05))
     # 5 cm -> 4 cm in one step (0.5 m/s): the plate would be there within 0.15 s
     np.testing.assert_array_equal(agent.act(at(0.04)), escape_action(obs["state"]))
-    with pytest.raises(ConfigError, match="clearance_reflex=0.5 must be within"):
+    with pytest.raises(ConfigError, match=r"StudentSettings.clearance_reflex=0.5 is out of range; "
+                                          r"allowed: \[0.0, 0.1\]"):
         StudentAgent(policy=policy, settings={"clearance_reflex": 0.5})
 
 
 @pytest.mark.parametrize("settings", [{}, {"clearance_reflex": 0.01}])
 def test_control_reads_the_track_when_the_flower_is_out_of_view(settings):
-    from skygrip_agents.student import preprocess
+    from skygrip_agents.learning.student import preprocess
 
     torch.manual_seed(1)
     policy = CNNPolicy(visibility=True)
@@ -398,7 +400,7 @@ def test_control_reads_the_track_when_the_flower_is_out_of_view(settings):
 
 
 def test_brake_action_stops_level_and_holds_the_height():
-    from skygrip_agents.student import brake_action
+    from skygrip_agents.learning.student import brake_action
 
     layout = state_layout("rgbd")
     env = gym.make("SkyGrip-Hover-v0", **QUIET)
@@ -418,7 +420,7 @@ def test_brake_action_stops_level_and_holds_the_height():
 
 
 def test_student_track_check_brakes_when_depth_contradicts_the_track():
-    from skygrip_agents.student import BRAKE_STEPS, PLATE_DEPTH, brake_action
+    from skygrip_agents.learning.student import BRAKE_STEPS, PLATE_DEPTH, brake_action
 
     policy = CNNPolicy(visibility=True)
     agent = StudentAgent(policy=policy, settings={"track_check": True})
@@ -448,7 +450,7 @@ def test_student_track_check_brakes_when_depth_contradicts_the_track():
     for _ in range(BRAKE_STEPS - 1):  # once fired it brakes for its time, whatever it sees
         np.testing.assert_array_equal(agent.act(sees(0.10, 0.12)), brake)
     assert not np.array_equal(agent.act(sees(0.10, 0.12)), brake)
-    with pytest.raises(ConfigError, match="track_check='yes' must be true or false"):
+    with pytest.raises(ConfigError, match="StudentSettings.track_check='yes' must be True or False"):
         StudentAgent(policy=policy, settings={"track_check": "yes"})
     with pytest.raises(ConfigError, match="track_check=True needs a student that keeps a track"):
         StudentAgent(policy=CNNPolicy(visibility=False), settings={"track_check": True})

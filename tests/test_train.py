@@ -13,9 +13,8 @@ import numpy as np
 import pytest
 import yaml
 
-from skygrip_agents.baselines import SB3Agent
-from skygrip_agents.evaluation import evaluate
-from skygrip_agents.training import load_hyperparams, parse_policy_kwargs, train
+from skygrip_agents import evaluate
+from skygrip_agents.learning import SB3Agent, load_hyperparams, parse_policy_kwargs, train
 from skygrip_env import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -146,7 +145,7 @@ def test_sac_her_on_goal_observations(tmp_path):
     assert (run / "model.zip").is_file() and not (run / "vecnormalize.pkl").exists()
     # It plays on goal observations through evaluate.py's loader (HER's replay buffer, which would
     # need the training env, is not rebuilt for playing).
-    from skygrip_agents.evaluation import evaluate
+    from skygrip_agents import evaluate
 
     played = evaluate("SkyGrip-Align-v0", agent=f"sb3:sac:{run / 'model.zip'}", episodes=1, seed=7000,
                       env_kwargs={"obs_mode": "goal"})
@@ -178,6 +177,8 @@ def test_evaluation_seeds_stay_below_the_report_seeds(tmp_path):
 @pytest.mark.parametrize("args, message", [
     (["--env-kwargs", "obs_mode"], "'obs_mode' is not key=value"),
     (["--env-kwargs", "colour=red"], "unknown parameter 'colour'"),
+    (["--recipe", "ppo_fast"], "no packaged recipe of that name; packaged: ppo, ppo_curriculum"),
+    (["--recipe", "ppo_curriculum", "--hyperparams", "x.yml"], "not both"),
 ])
 def test_cli_errors_are_one_line(tmp_path, args, message):
     cmd = [sys.executable, str(ROOT / "train.py"), "--env", ENV, "--out", str(tmp_path), *args]

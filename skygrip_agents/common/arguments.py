@@ -1,4 +1,5 @@
-"""What the command lines (evaluate.py, train.py, benchmarks/) share: env arguments and error handling.
+"""What every command line (skygrip-evaluate, skygrip-train, benchmarks/, scripts/) shares: env
+arguments and error handling.
 
 Errors a user can make (a malformed ``--env-kwargs`` pair, a setting the env
 rejects, a missing model file) are :class:`skygrip_env.SkyGripError`; inside
@@ -9,16 +10,15 @@ and exit status 1 instead of a traceback.
 from __future__ import annotations
 
 import argparse
-import ast
 import contextlib
 from collections.abc import Iterator
 from typing import Any
 
 import skygrip_env
-from skygrip_env import ConfigError, SkyGripError
+from skygrip_agents.common.literals import parse_pairs
+from skygrip_env import SkyGripError
 
-__all__ = ["ArgumentParser", "parse_env_kwargs", "literal_value", "add_env_arguments", "positive_int",
-           "exit_on_error"]
+__all__ = ["ArgumentParser", "add_env_arguments", "exit_on_error", "parse_env_kwargs", "positive_int"]
 
 
 class ArgumentParser(argparse.ArgumentParser):
@@ -30,21 +30,7 @@ class ArgumentParser(argparse.ArgumentParser):
 
 def parse_env_kwargs(pairs: list[str]) -> dict[str, Any]:
     """``k=v`` pairs to Python values (literal_eval, else the raw string); ConfigError if not ``k=v``."""
-    kwargs = {}
-    for pair in pairs:
-        key, sep, raw = pair.partition("=")
-        if not sep or not key:
-            raise ConfigError(f"--env-kwargs: {pair!r} is not key=value")
-        kwargs[key] = literal_value(raw)
-    return kwargs
-
-
-def literal_value(raw: str) -> Any:
-    """A command-line value as a Python literal (``0.5``, ``True``, ``(1, 2)``), else the raw string."""
-    try:
-        return ast.literal_eval(raw)
-    except (ValueError, SyntaxError):
-        return raw
+    return parse_pairs(pairs, "--env-kwargs")
 
 
 def add_env_arguments(parser: argparse.ArgumentParser, default_env: str = "SkyGrip-Align-v0") -> None:

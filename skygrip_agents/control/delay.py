@@ -6,7 +6,7 @@ measured state, but its first command lands ``d`` steps later. The expert is not
 told the delay; it estimates it:
 
 * each step, replay the last step of the internal model
-  (:class:`~skygrip_agents.quad_model.QuadModel`) from the previous state under
+  (:class:`~skygrip_agents.control.quad_model.QuadModel`) from the previous state under
   the command sent ``k`` steps before it, for every candidate ``k``, and compare
   the predicted body rates with the measured ones (rates answer a command within
   a step, so they show the delay clearly); the squared misses are averaged with
@@ -29,7 +29,7 @@ from collections import deque
 
 import numpy as np
 
-from skygrip_agents.quad_model import QuadModel
+from skygrip_agents.control.quad_model import QuadModel
 from skygrip_env import check_int, check_range
 
 __all__ = ["MODEL_LAG_STEPS", "CommandDelay"]

@@ -2,7 +2,7 @@
 
 Wind, gusts and model error show up as the planner's internal model missing the
 measured velocity. Each step the observer replays the last step on the model
-(:class:`~skygrip_agents.quad_model.QuadModel`, with the current estimate
+(:class:`~skygrip_agents.control.quad_model.QuadModel`, with the current estimate
 applied) and low-pass filters the force that explains the miss::
 
     f <- f + g_k * m (v_measured - v_predicted) / dt,    |f| <= max_force
@@ -14,7 +14,7 @@ is in the estimate at once instead of after ~1 / gain steps.
 World frame, N. The estimate goes to MPPI's model (``MPPI.external_force``), so
 the plans lean into the wind instead of trailing it. The model also needs the
 collective thrust, which the observation lacks: the observer runs the motor lag
-on the thrust commands it is shown (:func:`~skygrip_agents.quad_model.lagged_thrust`).
+on the thrust commands it is shown (:func:`~skygrip_agents.control.quad_model.lagged_thrust`).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from skygrip_agents.quad_model import QuadModel, lagged_thrust
+from skygrip_agents.control.quad_model import QuadModel, lagged_thrust
 from skygrip_env import robot_spec as spec
 
 __all__ = ["DisturbanceObserver"]

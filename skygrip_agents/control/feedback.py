@@ -7,7 +7,7 @@ and ``u* = sum_k w_k u_k,0`` (the sampled controls do not depend on ``x0``)::
     du*/dx0 = -(1 / lambda) sum_k w_k (u_k,0 - u*) (dS_k/dx0)^T
 
 ``dS_k/dx0`` comes from the adjoint pass in
-:func:`skygrip_agents.mppi_kernels.rollout_gradients`, run only on the highest-weight
+:func:`skygrip_agents.control.mppi_kernels.rollout_gradients`, run only on the highest-weight
 rollouts that together carry a given fraction of the weight (the others add
 at most ``1 - fraction`` of it).
 

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skygrip_agents.validation import FINITE, errors_as
+from skygrip_agents.common.validation import FINITE, errors_as
 from skygrip_env import SkyGripError, check_range, quat_to_mat, robot_spec, wrap_angle
 
 __all__ = [

@@ -1,10 +1,11 @@
 """MPPI for the UAV on its internal model, with optional Feedback-MPPI gains.
 
 The planner samples ``num_samples`` control sequences of ``horizon`` steps
-around a warm-started plan, rolls them out on :mod:`skygrip_agents.quad_model`, and
+around a warm-started plan, rolls them out on :mod:`skygrip_agents.control.quad_model`, and
 returns the cost-weighted average of their first controls (Williams et al.,
 "Information-theoretic MPC"). Controls are the env's rates-mode action
-``a[0:4]``, so the output can be sent as it is.
+``a[0:4]``, so the output can be sent as it is. Its settings and cost weights are
+:class:`~skygrip_agents.control.MPPISettings` and :class:`~skygrip_agents.control.MPPICost`.
 
 Typical use at 50 Hz, solving every ``N`` steps::
 
@@ -20,148 +21,23 @@ controls it returned, assuming each one is applied for one ``timestep``.
 
 from __future__ import annotations
 
-import dataclasses
 import math
-from dataclasses import dataclass, field
 
 import numpy as np
 
-from skygrip_agents import feedback as fb
-from skygrip_agents import mppi_kernels as kern
-from skygrip_agents.quad_model import CONTROL_DIM, HOVER_ACTION, STATE_DIM, lagged_thrust, model_params
-from skygrip_agents.validation import below, errors_as
-from skygrip_env import ConfigError, check_bool, check_int, check_range
+from skygrip_agents.control import feedback as fb
+from skygrip_agents.control import mppi_kernels as kern
+from skygrip_agents.control.mppi_settings import MPPISettings
+from skygrip_agents.control.quad_model import (
+    CONTROL_DIM,
+    HOVER_ACTION,
+    STATE_DIM,
+    lagged_thrust,
+    model_params,
+)
 from skygrip_env import robot_spec as spec
 
-__all__ = ["MPPI", "MPPIConfigError", "MPPICost", "MPPISettings", "plate_clearance_along"]
-
-
-class MPPIConfigError(ConfigError):
-    """An MPPI setting or cost weight is out of its allowed range."""
-
-
-@dataclass(frozen=True)
-class MPPICost:
-    """Weights of the named residuals, ``S = sum_t l(x_t, u_t) + terminal``.
-
-    Running ``l``: ``position |p - p_g|^2`` (1/m^2), ``velocity |v - v_g|^2``,
-    ``tilt (1 - R_zz)``, ``yaw (1 - cos(psi - psi_g))`` (level flight),
-    ``body_rate |omega|^2``, ``thrust (u0 - u0_hover)^2``, ``rate_command
-    |u[1:4]|^2``, ``smoothness |u_t - u_{t-1}|^2``. Terminal:
-    ``terminal_position |p_H - p_g|^2 + terminal_velocity |v_H - v_g|^2``.
-    Barriers (while :meth:`MPPI.set_barrier` gave a plane): ``ee_barrier
-    max(0, ee_margin - d_ee)^2 + body_barrier max(0, body_margin - d_body)^2``
-    with ``d`` the distance in front of the flower's plane (see
-    :mod:`skygrip_agents.mppi_kernels`), the approach barrier, and the yaw weight
-    raised by ``barrier_yaw`` and the position weight by ``barrier_position``; all times the
-    barrier's scale.
-    """
-
-    position: float = 50.0
-    velocity: float = 2.0
-    tilt: float = 1.0
-    yaw: float = 2.0
-    body_rate: float = 0.05
-    thrust: float = 0.5
-    rate_command: float = 0.05
-    smoothness: float = 1.0
-    terminal_position: float = 400.0
-    terminal_velocity: float = 20.0
-    # Clearance barriers w max(0, margin - d)^2 (1/m^2, m) on the end-effector's and the
-    # body's distance d to a flower's plane, active while MPPI.set_barrier() gave one.
-    ee_barrier: float = 1e5
-    ee_margin: float = 0.025
-    body_barrier: float = 1e5
-    body_margin: float = 0.10
-    # Approach barrier w max(0, -n.v - rate (d_ee - ee_margin))^2 (s^2/m^2, 1/s): the body
-    # closes in on the plane no faster than rate x the end-effector's clearance.
-    approach_barrier: float = 300.0
-    approach_rate: float = 3.0
-    # Heading weight added while a barrier is on (times its scale): yawing swings the
-    # end-effector, 16 cm ahead of the arm's tip, back from the plane, so a plan under the
-    # barriers can buy clearance by turning away; then the arm, which reaches in the body's
-    # y-z plane, reaches sideways into the flower (wind, development seeds).
-    barrier_yaw: float = 8.0
-    # Position weight added while a barrier is on (times its scale): the one-sided barriers bias
-    # the plan's average away from the flower, and in wind the plate then sits 3-9 cm out, at
-    # the edge of the 5 cm ball. 0 here; Align's expert preset raises it (settings.TASK_PRESETS).
-    barrier_position: float = 0.0
-
-    def __post_init__(self) -> None:
-        with errors_as(MPPIConfigError):
-            for f in dataclasses.fields(self):
-                check_range(f"cost.{f.name}", getattr(self, f.name), 0.0, 1e6)
-
-    def as_array(self) -> np.ndarray:
-        """Weights packed in the layout of :mod:`skygrip_agents.mppi_kernels` (``W_*``)."""
-        w = np.zeros(kern.WEIGHTS_SIZE)
-        w[kern.W_POS], w[kern.W_VEL], w[kern.W_TILT] = self.position, self.velocity, self.tilt
-        w[kern.W_YAW], w[kern.W_RATE], w[kern.W_THRUST] = self.yaw, self.body_rate, self.thrust
-        w[kern.W_CTRL_RATE], w[kern.W_SMOOTH] = self.rate_command, self.smoothness
-        w[kern.W_TERM_POS], w[kern.W_TERM_VEL] = self.terminal_position, self.terminal_velocity
-        w[kern.W_HOVER_ACTION] = HOVER_ACTION
-        w[kern.W_EE_BARRIER], w[kern.W_EE_MARGIN] = self.ee_barrier, self.ee_margin
-        w[kern.W_BODY_BARRIER], w[kern.W_BODY_MARGIN] = self.body_barrier, self.body_margin
-        w[kern.W_APPROACH_BARRIER], w[kern.W_APPROACH_RATE] = self.approach_barrier, self.approach_rate
-        return w
-
-
-@dataclass(frozen=True)
-class MPPISettings:
-    """Planner settings (MuJoCo-MPC vocabulary).
-
-    Attributes:
-        horizon: planning steps.
-        num_samples: sampled trajectories per solve (sample 0 is the plan itself).
-        timestep: planner step (s); also the assumed time between calls.
-        temperature: lambda of the softmax weights, in cost units.
-        noise_std: exploration std per control [thrust, roll, pitch, yaw rate]
-            in action units.
-        noise_correlation: AR(1) coefficient of the noise between steps
-            (0 = white; 0.8 = smooth, ~5-step correlation time).
-        control_low, control_high: action limits (4,), inside [-1, 1].
-        seed: noise seed (None = from OS entropy).
-        feedback: compute the Feedback-MPPI gain on each solve.
-        feedback_weight_fraction: differentiate the heaviest rollouts that carry
-            this share of the weight.
-        feedback_max_samples: at most this many rollouts are differentiated.
-        cost: residual weights.
-    """
-
-    horizon: int = 30
-    num_samples: int = 1024
-    timestep: float = 0.02
-    temperature: float = 6.0
-    noise_std: tuple[float, float, float, float] = (0.08, 0.2, 0.2, 0.15)
-    noise_correlation: float = 0.7
-    control_low: tuple[float, float, float, float] = (-1.0, -1.0, -1.0, -1.0)
-    control_high: tuple[float, float, float, float] = (1.0, 1.0, 1.0, 1.0)
-    seed: int | None = 0
-    feedback: bool = False
-    feedback_weight_fraction: float = 0.999
-    feedback_max_samples: int = 128
-    cost: MPPICost = field(default_factory=MPPICost)
-
-    def __post_init__(self) -> None:
-        with errors_as(MPPIConfigError):
-            check_int("horizon", self.horizon, 1, 1000)
-            check_int("num_samples", self.num_samples, 2, 1 << 20)
-            check_range("timestep", self.timestep, 1e-4, 1.0)
-            check_range("temperature", self.temperature, 1e-9, 1e9)
-            check_range("noise_correlation", self.noise_correlation, 0.0, below(1.0))  # 1: noise never renews
-            check_bool("feedback", self.feedback)
-            check_range("feedback_weight_fraction", self.feedback_weight_fraction, 0.0, 1.0)
-            check_int("feedback_max_samples", self.feedback_max_samples, 1, 1 << 20)
-            for name in ("noise_std", "control_low", "control_high"):
-                if len(getattr(self, name)) != CONTROL_DIM:
-                    raise MPPIConfigError(f"{name}={getattr(self, name)!r} must have {CONTROL_DIM} entries")
-            for i, s in enumerate(self.noise_std):
-                check_range(f"noise_std[{i}]", s, 0.0, 2.0)
-            for i, (lo, hi) in enumerate(zip(self.control_low, self.control_high, strict=True)):
-                check_range(f"control_low[{i}]", lo, -1.0, 1.0)
-                check_range(f"control_high[{i}]", hi, float(lo), 1.0)
-        if not isinstance(self.cost, MPPICost):
-            raise MPPIConfigError(f"cost={self.cost!r} must be an MPPICost")
+__all__ = ["MPPI", "plate_clearance_along"]
 
 
 class MPPI:
@@ -305,7 +181,7 @@ class MPPI:
     @property
     def feedback_gain(self) -> np.ndarray | None:
         """K = du*/dx0 (4, 13) of the last solve on the error state of
-        :mod:`skygrip_agents.feedback`, or None when ``settings.feedback`` is off."""
+        :mod:`skygrip_agents.control.feedback`, or None when ``settings.feedback`` is off."""
         return None if self._gain is None else self._gain.copy()
 
     @property

@@ -4,7 +4,7 @@ All numba code of the planner lives in this one file on purpose: numba's
 on-disk cache only watches the file that defines a function, so a kernel that
 inlined a model step from another module would silently keep a stale copy.
 
-Model (state layout and units in :mod:`skygrip_agents.quad_model`). One step of length
+Model (state layout and units in :mod:`skygrip_agents.control.quad_model`). One step of length
 ``dt`` under the rates-mode action ``u`` (4,) in [-1, 1]::
 
     T'     = T_cmd + aT (T - T_cmd),              aT = exp(-dt / ROTOR_TIME_CONSTANT)
@@ -57,7 +57,7 @@ from numba import njit, uint64
 STATE_DIM = 14
 CONTROL_DIM = 4
 
-# Index of each entry of the ``params`` array (see skygrip_agents.quad_model.model_params).
+# Index of each entry of the ``params`` array (see skygrip_agents.control.quad_model.model_params).
 P_MASS, P_GRAVITY, P_DT, P_THRUST_ALPHA, P_RATE_ALPHA, P_MAX_THRUST = range(6)
 P_MAX_RATES = 6  # 3 entries
 P_DRAG_LINEAR, P_DRAG_QUADRATIC = 9, 10
@@ -65,7 +65,7 @@ P_WIND = 11  # 3 entries
 P_FORCE = 14  # 3 entries
 PARAMS_SIZE = 17
 
-# Index of each entry of the cost ``weights`` array (see skygrip_agents.mppi.MPPICost).
+# Index of each entry of the cost ``weights`` array (see skygrip_agents.control.mppi_settings.MPPICost).
 W_POS, W_VEL, W_TILT, W_YAW, W_RATE, W_THRUST, W_CTRL_RATE, W_SMOOTH = range(8)
 W_TERM_POS, W_TERM_VEL, W_HOVER_ACTION = 8, 9, 10
 W_EE_BARRIER, W_EE_MARGIN, W_BODY_BARRIER, W_BODY_MARGIN = 11, 12, 13, 14

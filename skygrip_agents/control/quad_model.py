@@ -11,7 +11,7 @@ State ``x`` (14,), world frame z up, SI units::
 Control ``u`` (4,) is the env's rates-mode action ``a[0:4]`` in [-1, 1]:
 collective thrust ``MAX_COLLECTIVE_THRUST (u0 + 1) / 2`` (N, body +z) and
 body-rate setpoints ``u[1:4] * MAX_BODY_RATES`` (rad/s). The equations and the
-numba code are in :mod:`skygrip_agents.mppi_kernels`; this module packs the parameters
+numba code are in :mod:`skygrip_agents.control.mppi_kernels`; this module packs the parameters
 and wraps one step as a plant for tests and benchmarks.
 """
 
@@ -21,7 +21,7 @@ import math
 
 import numpy as np
 
-from skygrip_agents import mppi_kernels as kern
+from skygrip_agents.control import mppi_kernels as kern
 from skygrip_env import robot_spec as spec
 
 STATE_DIM = kern.STATE_DIM
@@ -63,7 +63,7 @@ def model_params(
 def lagged_thrust(thrust: float, u0: float, alpha: float) -> float:
     """Collective thrust (N) one step after ``thrust`` under the thrust action ``u0`` in [-1, 1].
 
-    The motor lag of :func:`skygrip_agents.mppi_kernels.step` (``alpha`` =
+    The motor lag of :func:`skygrip_agents.control.mppi_kernels.step` (``alpha`` =
     ``exp(-dt / ROTOR_TIME_CONSTANT)``, ``params[P_THRUST_ALPHA]``), for the
     thrust estimates kept in Python (the planner's, the disturbance observer's).
     It is written out here rather than called from the kernel because the

@@ -1,9 +1,12 @@
-"""Score an agent on a SkyGrip env with the 5 cm end-effector metric: one episode or N of them.
+"""Play an agent on a SkyGrip env and score it with the 5 cm end-effector metric: one episode or N.
 
-``run_episode`` plays one seeded episode and returns its result dict and step log.
-``evaluate`` plays episodes ``seed .. seed + episodes - 1`` serially or in worker
-processes (``workers``); the results are the same either way, in seed order, since
-an episode depends only on its seed. An episode's outcome is ``info["is_success"]``
+:func:`run_episode` plays one seeded episode with an agent object (anything that satisfies
+:class:`~skygrip_agents.common.Agent`) and returns its result dict and step log.
+:func:`run_episodes` plays episodes ``seed .. seed + episodes - 1`` of agents made by an
+:class:`AgentFactory` (a picklable callable ``env -> agent`` with a ``name``), serially or in
+worker processes (``workers``); the results are the same either way, in seed order, since
+an episode depends only on its seed. The runner knows no agent names: the registry
+(:mod:`skygrip_agents.registry`) turns ``--agent`` specs into factories. An episode's outcome is ``info["is_success"]``
 at its last step, as stable-baselines3 and rl-zoo read it: the end-effector stayed
 within ``success_threshold`` for the env's ``hold_time`` with no flower contact, and
 the episode did not fail afterwards.
@@ -11,27 +14,34 @@ the episode did not fail afterwards.
 
 from __future__ import annotations
 
-import json
 import math
 import multiprocessing
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_agents.baselines import check_agent_name, make_agent
-from skygrip_agents.plots import plot_episodes, plot_missions, video_frame, write_video
-from skygrip_agents.statistics import summarize
+from skygrip_agents.common.agent import Agent, ReportsMode, ReportsTarget
+from skygrip_agents.evaluation.metrics import summarize
+from skygrip_agents.evaluation.video import video_frame
 from skygrip_env import ConfigError
 
-__all__ = ["EpisodeLog", "Evaluation", "run_episode", "evaluate", "write_json", "write_atomic",
-           "default_workers"]
+__all__ = ["AgentFactory", "EpisodeLog", "Evaluation", "default_workers", "run_episode", "run_episodes"]
+
+
+class AgentFactory(Protocol):
+    """What :func:`run_episodes` builds agents with: ``factory(env) -> agent`` and the ``name`` its
+    figures are reported under. Worker processes receive it pickled: keep it a small frozen value."""
+
+    name: str
+
+    def __call__(self, env: gym.Env) -> Agent: ...
 
 
 # ---------------------------------------------------------------- one episode
@@ -66,10 +76,13 @@ class EpisodeLog:
         self.action.append(np.asarray(action, dtype=float).round(4).tolist())
 
 
-def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> tuple[dict, EpisodeLog]:
-    """Play one episode from ``env.reset(seed=seed)``; append video frames to ``frames`` if given."""
+def run_episode(env: gym.Env, agent: Agent, seed: int, frames: list | None = None) -> tuple[dict, EpisodeLog]:
+    """Play one episode of ``agent`` from ``env.reset(seed=seed)``; append video frames to ``frames`` if
+    given. The agent's ``fsm_state`` and ``target_estimate`` are recorded where it reports them
+    (:class:`~skygrip_agents.common.ReportsMode`, :class:`~skygrip_agents.common.ReportsTarget`)."""
     obs, info = env.reset(seed=seed)
     agent.reset(seed=seed)
+    reports_mode, reports_target = isinstance(agent, ReportsMode), isinstance(agent, ReportsTarget)
     log = EpisodeLog(seed=seed)
     success_time = None
     contact = crash = False
@@ -78,7 +91,7 @@ def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> t
     while True:
         action = agent.act(obs)
         obs, _, terminated, truncated, info = env.step(action)
-        log.record(info, action, getattr(agent, "fsm_state", None))
+        log.record(info, action, agent.fsm_state if reports_mode else None)
         if frames is not None:
             frames.append(video_frame(env, obs))
         contact |= bool(info["flower_contact"])
@@ -91,7 +104,7 @@ def run_episode(env: gym.Env, agent, seed: int, frames: list | None = None) -> t
             break
     if "flower_done" in info:
         _mission_result(log, info)
-    estimate = getattr(agent, "target_estimate", None)
+    estimate = agent.target_estimate if reports_target else None
     success = bool(info["is_success"])  # the episode's outcome, as SB3 / rl-zoo read it
     result = {
         "seed": seed,
@@ -148,23 +161,21 @@ class Evaluation:
     frames: list[np.ndarray] | None = None
 
     def summary(self) -> dict[str, Any]:
-        """The DESIGN.md summary (:func:`skygrip_agents.statistics.summarize`)."""
+        """The DESIGN.md summary (:func:`skygrip_agents.evaluation.summarize`)."""
         return summarize(self.env_id, self.agent, self.seed, self.results, self.wall_seconds)
 
 
 def default_workers() -> int:
     """The cores this process may run on."""
-    import os
-
     if hasattr(os, "sched_getaffinity"):
         return max(1, len(os.sched_getaffinity(0)))
     return os.cpu_count() or 1
 
 
-def evaluate(env_id: str, agent: str = "expert", episodes: int = 100, seed: int = 0,
-             env_kwargs: dict[str, Any] | None = None, *, perception: str = "classical", workers: int = 1,
-             video: bool = False, progress: bool = False) -> Evaluation:
-    """Play ``agent`` (a :func:`~skygrip_agents.baselines.make_agent` name) for ``episodes`` episodes.
+def run_episodes(env_id: str, make_agent: AgentFactory, episodes: int = 100, seed: int = 0,
+                 env_kwargs: dict[str, Any] | None = None, *, workers: int = 1, video: bool = False,
+                 progress: bool = False) -> Evaluation:
+    """Play agents made by ``make_agent`` for ``episodes`` episodes; report them as ``make_agent.name``.
 
     Episode i uses seed ``seed + i``. With ``workers > 1`` the episodes run in that many
     spawned processes, each with its own env and agent (forked children hang in Mesa's
@@ -178,7 +189,6 @@ def evaluate(env_id: str, agent: str = "expert", episodes: int = 100, seed: int 
         raise ConfigError(f"episodes={episodes!r} must be an integer >= 1")
     if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
         raise ConfigError(f"workers={workers!r} must be an integer >= 1")
-    check_agent_name(agent, env_id)  # a shipped policy's name is checked against env_id here
     kwargs = dict(env_kwargs or {})
     if video:
         kwargs.setdefault("render_mode", "rgb_array")
@@ -194,11 +204,11 @@ def evaluate(env_id: str, agent: str = "expert", episodes: int = 100, seed: int 
     frames: list | None = [] if video else None
     pool, bar = None, _NoProgress()
     try:
-        local_agent = make_agent(agent, env, perception=perception) if local else None
-        bar = _progress(episodes, f"{agent} on {env_id}", progress)
+        local_agent = make_agent(env) if local else None
+        bar = _progress(episodes, f"{make_agent.name} on {env_id}", progress)
         start = time.perf_counter()
         pool = _pool(processes) if remote else None
-        spec = (env_id, kwargs, agent, perception)
+        spec = (env_id, kwargs, make_agent)
         futures = [pool.submit(_play_in_worker, spec, s) for s in remote] if pool else []
         for s in local:
             outcomes[s] = run_episode(env, local_agent, s, frames if s == seed else None)
@@ -216,8 +226,8 @@ def evaluate(env_id: str, agent: str = "expert", episodes: int = 100, seed: int 
             pool.shutdown(wait=True, cancel_futures=True)
         bar.close()
         env.close()
-    return Evaluation(env_id, agent, seed, [outcomes[s][0] for s in seeds], [outcomes[s][1] for s in seeds],
-                      wall, threshold, fps, frames)
+    return Evaluation(env_id, make_agent.name, seed, [outcomes[s][0] for s in seeds],
+                      [outcomes[s][1] for s in seeds], wall, threshold, fps, frames)
 
 
 def _pool(processes: int) -> ProcessPoolExecutor:
@@ -230,11 +240,11 @@ _WORKER: dict[str, Any] = {}  # in a worker process: the env and agent of the sp
 def _play_in_worker(spec: tuple, seed: int) -> tuple[dict, EpisodeLog]:
     """One episode in a worker process; the env and agent are built on its first episode."""
     if _WORKER.get("spec") != spec:
-        env_id, kwargs, agent, perception = spec
+        env_id, kwargs, make_agent = spec
         if "env" in _WORKER:
             _WORKER["env"].close()
         env = gym.make(env_id, **kwargs)
-        _WORKER.update(spec=spec, env=env, agent=make_agent(agent, env, perception=perception))
+        _WORKER.update(spec=spec, env=env, agent=make_agent(env))
     return run_episode(_WORKER["env"], _WORKER["agent"], seed)
 
 
@@ -257,48 +267,3 @@ def _progress(total: int, desc: str, enabled: bool):
         except ImportError:
             pass
     return _NoProgress()
-
-
-# ---------------------------------------------------------------- outputs
-def write_json(path: Path, data: Any, indent: int | None = 2) -> Path:
-    """Write ``data`` as JSON atomically (:func:`write_atomic`)."""
-    return write_atomic(path, json.dumps(data, indent=indent))
-
-
-def write_atomic(path: Path, text: str) -> Path:
-    """Write ``text`` atomically: a temporary file in the same folder, then ``os.replace``."""
-    import os
-    import tempfile
-
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
-
-
-def save_outputs(run: Evaluation, summary: dict[str, Any], json_path: Path | None = None,
-                 plot_dir: Path | None = None, video_dir: Path | None = None,
-                 log_dir: Path | None = None) -> list[Path]:
-    """Write what evaluate.py's options ask for; return the paths (the logs' are not listed)."""
-    written = []
-    log_dir = log_dir or (plot_dir / "logs" if plot_dir else None)
-    if log_dir:
-        for log in run.logs:
-            write_json(Path(log_dir) / f"episode_{log.seed}.json", log.__dict__, indent=None)
-    if json_path:
-        written.append(write_json(json_path, summary))
-    if plot_dir:
-        written += plot_episodes(run.logs, run.results, Path(plot_dir), threshold=run.success_threshold)
-        if run.logs and run.logs[0].mission:
-            written += plot_missions(run.logs, run.results, Path(plot_dir))
-    if video_dir and run.frames:
-        name = f"{run.env_id}_{run.agent.replace(':', '_').replace('/', '_')}_seed{run.seed}.mp4"
-        written.append(write_video(run.frames, Path(video_dir) / name, fps=run.render_fps))
-    return written

@@ -1,4 +1,4 @@
-"""The classical expert: perception -> mission FSM -> MPPI (UAV) + IK (arm).
+"""The classical expert: perception -> the one-flower FSM -> MPPI (UAV) + IK (arm).
 
 It sees only the observation. In ``obs_mode="state"`` / ``"goal"`` the target
 and the flower's facing normal are in it; in ``obs_mode="rgbd"`` they come from
@@ -8,19 +8,22 @@ Per control step (world frame z up, SI units):
 
 1. the target ``p_t`` and normal ``n``: observed, known in advance
    (``ExpertSettings.fixed_target``) or perceived;
-2. the FSM (:mod:`~skygrip_agents.fsm`) advances on inputs measured from the
-   standoff geometry (:mod:`~skygrip_agents.guidance`) and on where MPPI's last plan
-   takes the end-effector plate (:meth:`~skygrip_agents.mppi.MPPI.plan_clearance`);
+2. the FSM (:mod:`~skygrip_agents.expert.fsm`) advances on inputs measured from the
+   standoff geometry (:mod:`~skygrip_agents.expert.guidance`) and on where MPPI's last plan
+   takes the end-effector plate (:meth:`~skygrip_agents.control.MPPI.plan_clearance`);
 3. guidance picks the goal for the mode (pre-standoff point, standoff, scan,
    back-off) and a rate-limited reference toward it;
-4. MPPI (:mod:`~skygrip_agents.mppi`) flies the UAV to the reference through the
+4. MPPI (:class:`~skygrip_agents.control.MPPI`) flies the UAV to the reference through the
    env's rates interface, its model fed the external force (wind) estimated by
-   the disturbance observer (:mod:`~skygrip_agents.observer`);
-5. the arm (:mod:`~skygrip_agents.arm`) takes up the residual: IK of the target
+   the disturbance observer (:mod:`~skygrip_agents.control.disturbance`);
+5. the arm (:mod:`~skygrip_agents.expert.arm`) takes up the residual: IK of the target
    from the actual pose, with an integrator against servo droop; in RECOVER's climb
-   near the flower's face it swings aside (``ExpertSettings.escape_swing``).
+   near the flower's face it swings aside (``ExpertSettings.escape_swing``); the climb itself
+   is a reflex outside MPPI (:mod:`~skygrip_agents.expert.recover`).
 
-Settings and the per-task presets are in :mod:`~skygrip_agents.settings`.
+It satisfies :class:`~skygrip_agents.common.Agent` (and reports ``fsm_state`` and
+``target_estimate``); ``predict`` is the shared SB3-style adapter. Settings and the
+per-task presets are in :mod:`~skygrip_agents.expert.settings`.
 """
 
 from __future__ import annotations
@@ -29,39 +32,31 @@ import dataclasses
 
 import numpy as np
 
-from skygrip_agents.arm import ArmController
-from skygrip_agents.delay import CommandDelay
-from skygrip_agents.fsm import MissionFSM, Mode
-from skygrip_agents.guidance import ARM_HANG, WEIGHT, Guidance, Target, ee_above, push_toward
-from skygrip_agents.mppi import MPPI
-from skygrip_agents.observer import DisturbanceObserver
-from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import ConfigError, check_choice, quat_to_mat, state_layout
+from skygrip_agents.common.agent import SB3Predict
+from skygrip_agents.control import MPPI, CommandDelay, DisturbanceObserver
+from skygrip_agents.expert.arm import ArmController
+from skygrip_agents.expert.fsm import FlowerFSM, Mode
+from skygrip_agents.expert.guidance import Guidance, Target, ee_above
+from skygrip_agents.expert.recover import CLIMB_DONE, RecoverReflex
+from skygrip_agents.expert.settings import ExpertSettings, settings_for_env
+from skygrip_agents.perception import Perception
+from skygrip_env import ConfigError, check_choice, state_layout
 from skygrip_env import robot_spec as spec
 
-__all__ = ["ExpertAgent", "ExpertSettings"]
+__all__ = ["ExpertAgent"]
 
 # Arm actions are joint setpoints normalized by the joint limit (the env's rates-mode a[4:6]).
 _ARM_SCALE = spec.JOINT_RANGE[1]
-_LEVEL_GAIN = 10.0  # 1/s, body rate per radian of tilt in RECOVER's level climb
-# RECOVER's level climb: climb rate (m/s) and braking (m/s^2) toward its height, the climb
-# rate's gain (1/s), and how near (m) to the height MPPI takes over again.
-_CLIMB_RATE, _CLIMB_BRAKE, _CLIMB_GAIN, _CLIMB_DONE = 1.5, 4.0, 8.0, 0.01
 # m: an end-effector this far above its target is above any flower head (radius <= 0.15 m,
 # the env's documented range) by the plate's half side and a margin.
 _ABOVE_ANY_HEAD = 0.20
-_ESCAPE_MARGIN = 0.015  # m, end-effector clearance RECOVER's climb keeps when it leans
-# m: RECOVER's climb swings the arm aside (ExpertSettings.escape_swing) while the end-effector
-# is within this of its target across the flower's normal (a head's radius, <= 0.15 m, the
-# plate's half side and a margin) and within _SWING_AXIAL of the flower's plane along it.
-_SWING_REACH, _SWING_AXIAL = 0.20, 0.08
 
 
-class ExpertAgent:
+class ExpertAgent(SB3Predict):
     """MPPI + FSM + IK expert for every SkyGrip env.
 
     Args:
-        settings: :class:`~skygrip_agents.settings.ExpertSettings`; default ``ExpertSettings()``.
+        settings: :class:`~skygrip_agents.expert.ExpertSettings`; default ``ExpertSettings()``.
         obs_mode: the env's ``obs_mode`` ("state", "goal" or "rgbd").
         action_mode: the env's ``action_mode`` (only "rates").
         control_dt: the env's agent period (s).
@@ -92,21 +87,19 @@ class ExpertAgent:
         self._mppi = MPPI(mppi_settings)
         self._observer = DisturbanceObserver(self.control_dt, s.disturbance_gain, s.max_disturbance)
         self._delay = CommandDelay(self.control_dt, s.max_delay)
-        self._fsm = MissionFSM(s.fsm)
+        self._fsm = FlowerFSM(s.fsm)
         self._guidance = Guidance(s, self.control_dt)
         self._arm = ArmController(s.arm_integral_gain, self.control_dt)
-        self._perception = None
-        if obs_mode == "rgbd":
-            from skygrip_agents.perception import Perception  # the detectors load only when needed
-
-            self._perception = Perception(detector=s.perception, image_size=image_size)
+        self._reflex = RecoverReflex(s)
+        self._perception = Perception(detector=s.perception, image_size=image_size) if obs_mode == "rgbd" \
+            else None
         self.reset()
 
     @classmethod
     def for_env(cls, env_id: str = "", obs_mode: str = "state", action_mode: str = "rates",
                 control_dt: float = 0.02, image_size: tuple[int, int] = (160, 120),
                 **overrides) -> ExpertAgent:
-        """An expert with the settings for ``env_id`` (:func:`~skygrip_agents.settings.settings_for_env`).
+        """An expert with the settings for ``env_id`` (:func:`~skygrip_agents.expert.settings.settings_for_env`).
 
         ``overrides`` are :class:`ExpertSettings` fields, e.g. ``solve_every=3``;
         unknown names raise :class:`~skygrip_env.ConfigError` naming them.
@@ -127,7 +120,7 @@ class ExpertAgent:
             self._perception.reset()
         self._t = 0.0  # s since the episode began
         self._planned_clearance = np.inf  # m, the plate's least clearance along MPPI's last plan
-        self._swing_side = 0.0  # RECOVER's arm swing: +1 / -1 toward body +y / -y, 0 none
+        self._reflex.reset()
         self._steps = 0
         self._target: Target | None = None
 
@@ -141,29 +134,10 @@ class ExpertAgent:
         """World position (m) of the target the agent flies the end-effector to, or None."""
         return None if self._target is None else self._target.position.copy()
 
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """stable-baselines3-compatible: returns (action, state).
-
-        Takes one observation, or a batch of one as a VecEnv gives it (then the
-        action has shape (1, 6)); the expert is stateful, so larger batches are refused.
-        """
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
-        first = observation["state" if "state" in observation else "observation"] \
-            if isinstance(observation, dict) else observation
-        if np.ndim(first) == 2:
-            if np.shape(first)[0] != 1:
-                raise ConfigError(f"predict() got a batch of {np.shape(first)[0]} observations; "
-                                  "ExpertAgent is stateful: use one agent per env (batch of 1)")
-            single = {k: np.asarray(v)[0] for k, v in observation.items()} \
-                if isinstance(observation, dict) else np.asarray(observation)[0]
-            return self.act(single)[None], state
-        return self.act(observation), state
-
     def act(self, obs, target: Target | None = None) -> np.ndarray:
         """Action (6,) float32 in [-1, 1] for observation ``obs``.
 
-        ``target`` (a :class:`~skygrip_agents.guidance.Target`) overrides the target the
+        ``target`` (a :class:`~skygrip_agents.expert.guidance.Target`) overrides the target the
         observation or perception gives: a mission planner picks the flower this way.
         """
         layout = self._layout
@@ -180,7 +154,7 @@ class ExpertAgent:
         plan_from = self._delay.predict(x, self._observer.thrust, self._mppi.external_force)
         # m, RECOVER's climb left while it flies it as a reflex
         climb = self._guidance.climb_left(mode, self._target, p) if self.settings.escape_accel > 0.0 else 0.0
-        if climb > _CLIMB_DONE:
+        if climb > CLIMB_DONE:
             self._guidance.restart_reference()  # MPPI's reference starts where the climb leaves it
         u = self._uav_command(x, plan_from, ref_pos, goal_yaw, ref_vel, climb, ee)
         # The next step's FSM reads where this plan takes the plate (FSMConfig.min_planned_ee_clearance).
@@ -188,37 +162,14 @@ class ExpertAgent:
             self._mppi.plan_clearance(self._target.normal, face, self.settings.planned_clearance_time)
         # The arm's setpoint, too, lands `delay` steps late: aim it from the pose the body will have.
         q_des = self._arm.command(mode, self._target, plan_from[0:3], plan_from[6:10], arm_q)
-        if climb > _CLIMB_DONE:
-            q_des = self._swing_aside(q_des, ee, quat)
+        if climb > CLIMB_DONE:
+            q_des = self._reflex.swing(q_des, ee, quat, self._target)
         else:
-            self._swing_side = 0.0
+            self._reflex.release()
         self._t += self.control_dt
         self._steps += 1
         action = np.concatenate([u, q_des / _ARM_SCALE])
         return np.clip(action, -1.0, 1.0).astype(np.float32)
-
-    def _swing_aside(self, q_des: np.ndarray, ee: np.ndarray, quat: np.ndarray) -> np.ndarray:
-        """The arm's setpoint during RECOVER's climb: joint 1 at ``escape_swing`` toward the side
-        of its target the end-effector ``ee`` (m, world) is on (body y, ``quat`` wxyz), chosen
-        when it starts in front of the flower within ``_SWING_REACH`` across its normal and
-        ``_SWING_AXIAL`` along it, held until the climb ends; otherwise ``q_des`` (rad).
-
-        Both joints turn about the body's x, which faces the flower: the swing moves the plate
-        across the flower's face, not toward it, and as fast as the servos go (a few tenths of
-        a second), where the climb alone sweeps it up across the head (development seeds: a
-        plate starting 7.5 cm below the centre of a 13 cm head, 3.3 cm from its face, in a gust
-        toward it, touched 0.2 s into the climb)."""
-        target, swing = self._target, self.settings.escape_swing
-        if swing == 0.0 or target is None or self.settings.free_space_target:
-            return q_des
-        if self._swing_side == 0.0:
-            rel = ee - target.position
-            across = rel - float(np.dot(rel, target.normal)) * target.normal
-            axial = float(np.dot(ee - self._guidance.surface(target), target.normal))
-            if float(np.linalg.norm(across)) > _SWING_REACH or axial > _SWING_AXIAL:
-                return q_des
-            self._swing_side = 1.0 if float(quat_to_mat(quat)[:, 1] @ across) >= 0.0 else -1.0
-        return np.array([self._swing_side * swing, 0.0])
 
     def fly(self, obs, ref_pos: np.ndarray, ref_vel: np.ndarray, yaw: float) -> np.ndarray:
         """Action that flies the UAV along a reference (transit between flowers), arm at rest.
@@ -247,7 +198,7 @@ class ExpertAgent:
             self._perception.reset()
         self._target = None
         self._planned_clearance = np.inf
-        self._swing_side = 0.0
+        self._reflex.release()
 
     @property
     def command_delay(self) -> int:
@@ -275,60 +226,20 @@ class ExpertAgent:
                      ref_vel: np.ndarray, climb: float = 0.0, ee: np.ndarray | None = None) -> np.ndarray:
         """MPPI's rates command planned from ``plan_from``: the measured state ``x``, or where the
         commands in flight will take the vehicle once a command delay has been estimated
-        (:meth:`~skygrip_agents.delay.CommandDelay.predict`). ``climb`` (m) > 1 cm: RECOVER's
-        climb (:meth:`_escape_command`) instead; MPPI still plans, so its plan stays warm."""
+        (:meth:`~skygrip_agents.control.CommandDelay.predict`). ``climb`` (m) > 1 cm: RECOVER's
+        climb (:meth:`~skygrip_agents.expert.recover.RecoverReflex.climb_command`) instead; MPPI
+        still plans, so its plan stays warm."""
         if self._steps % self.settings.solve_every == 0:
             u = self._mppi.command(plan_from, ref_pos, yaw, ref_vel)
         else:
             u = self._mppi.feedback_command(plan_from)
-        if climb > _CLIMB_DONE:
-            u = self._escape_command(plan_from, climb, ee)
+        if climb > CLIMB_DONE:
+            u = self._reflex.climb_command(plan_from, climb, self._target, ee, self._mppi.external_force)
             self._mppi.applied(u)  # its thrust estimate and smoothness cost follow what is flown
         self._delay.record(u)
         applied = self._delay.applied()  # what acts during this step: sent `delay` steps ago
         self._observer.record(x, u if applied is None else applied)
         return u
-
-    def _escape_command(self, x: np.ndarray, climb: float, ee: np.ndarray) -> np.ndarray:
-        """Rates command of RECOVER's climb ``climb`` (m) up: body rates (10/s on the tilt
-        error) toward an attitude level but for the lean away from the flower that its arm's
-        swing can afford (:meth:`_affordable_lean`), no yaw rate, and the thrust whose vertical
-        share, less the disturbance estimate's, tracks a climb rate that arrives at rest (up
-        to ``escape_accel``, braking at 4 m/s^2, at most 1.5 m/s). ``x``: MPPI's model state;
-        ``ee``: the end-effector (m, world)."""
-        quat = x[6:10]
-        rot = quat_to_mat(quat)
-        up = np.array([0.0, 0.0, 1.0])
-        wanted = up
-        if self._target is not None:
-            normal = self._target.normal
-            lean = self._affordable_lean(ee)
-            away = normal - normal[2] * up
-            if lean > 0.0 and np.linalg.norm(away) > 1e-6:
-                wanted = up + np.tan(lean) * away / np.linalg.norm(away)
-                wanted /= np.linalg.norm(wanted)
-        tilt_axis = np.cross(rot[:, 2], wanted)  # world, rotates body z toward the wanted one
-        rates = rot.T @ (_LEVEL_GAIN * tilt_axis)
-        cos_tilt = max(float(rot[2, 2]), 0.5)
-        rate = min(_CLIMB_RATE, np.sqrt(2.0 * _CLIMB_BRAKE * climb))
-        accel = float(np.clip(_CLIMB_GAIN * (rate - x[5]), -_CLIMB_BRAKE, self.settings.escape_accel))
-        lift = spec.TOTAL_MASS * (spec.GRAVITY + accel) - self._mppi.external_force[2]
-        thrust = float(np.clip(lift / cos_tilt, 0.0, spec.MAX_COLLECTIVE_THRUST))
-        u = np.empty(4)
-        u[0] = spec.thrust_to_action(thrust)
-        u[1:3] = rates[0:2] / spec.MAX_BODY_RATES[0:2]
-        u[3] = 0.0
-        return np.clip(u, -1.0, 1.0)
-
-    def _affordable_lean(self, ee: np.ndarray) -> float:
-        """Lean (rad) away from the flower for RECOVER's climb: what resists the disturbance
-        estimate's push toward it, at most what swings the arm's tip (``ARM_HANG`` below the
-        body) to 1.5 cm of the flower's plane from where the end-effector ``ee`` (m, world) is."""
-        target = self._target
-        needed = np.arctan2(push_toward(self._mppi.external_force, target.normal), WEIGHT)
-        clearance = float(np.dot(ee - self._guidance.surface(target), target.normal))
-        room = max(0.0, clearance - _ESCAPE_MARGIN) / -ARM_HANG
-        return float(min(needed, np.arcsin(min(room, 1.0))))
 
     def applied(self, action: np.ndarray) -> None:
         """The action the env actually got after the last :meth:`act`, when another policy flew

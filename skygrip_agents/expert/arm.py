@@ -2,7 +2,7 @@
 
 MPPI brings the UAV to the standoff; the arm takes up the residual. Each step
 the target goes into the body frame with the full measured attitude and through
-the closed-form IK (:func:`skygrip_agents.ik.arm_correction`). The joint servos
+the closed-form IK (:func:`skygrip_agents.control.ik.arm_correction`). The joint servos
 droop under gravity, so the measured angles settle short of the command; an
 integrator on the joint error (``q_des - q``) adds the missing offset.
 """
@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from skygrip_agents.fsm import Mode
-from skygrip_agents.guidance import Target
-from skygrip_agents.ik import arm_correction
+from skygrip_agents.control.ik import arm_correction
+from skygrip_agents.expert.fsm import Mode
+from skygrip_agents.expert.guidance import Target
 from skygrip_env import robot_spec as spec
 
 __all__ = ["INTEGRAL_LIMIT", "ArmController"]

@@ -1,7 +1,7 @@
-"""Mission FSM: SEARCH -> APPROACH -> ALIGN -> HOLD -> DONE, plus RECOVER.
+"""The one-flower FSM (the paper's mission FSM): SEARCH -> APPROACH -> ALIGN -> HOLD -> DONE, plus RECOVER.
 
 The machine is a pure function, :func:`transition`, of frozen values
-(:class:`FSMState`, :class:`FSMInputs`, :class:`FSMConfig`); :class:`MissionFSM`
+(:class:`FSMState`, :class:`FSMInputs`, :class:`FSMConfig`); :class:`FlowerFSM`
 wraps it with the current state and a transition log. It decides *what* to do;
 the controllers decide *how* (scan pattern, standoff setpoints, MPPI, IK).
 
@@ -53,10 +53,11 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
-from skygrip_agents.validation import FINITE, above, check_real, errors_as
+from skygrip_agents.common.settings import Settings, real, setting
+from skygrip_agents.common.validation import FINITE, above, errors_as
 from skygrip_env import ConfigError, SkyGripError, check_bool, check_range
 
 __all__ = [
@@ -65,7 +66,7 @@ __all__ = [
     "FSMInputError",
     "FSMInputs",
     "FSMState",
-    "MissionFSM",
+    "FlowerFSM",
     "Mode",
     "Transition",
     "transition",
@@ -94,56 +95,49 @@ class Mode(str, enum.Enum):
         return self.value
 
 
+_POSITIVE_FINITE = real(above(0.0), FINITE, "> 0, finite")
+_FINITE = real(0.0, FINITE, ">= 0, finite")
+_TIMEOUT = real(above(0.0), math.inf, "> 0 (inf: disabled)")
+_ORDERED = real(-math.inf, math.inf, "a number; see the ordering rules")
+
+
 @dataclass(frozen=True)
-class FSMConfig:
-    """Thresholds (m, m/s) and timeouts (s) of the mission FSM.
+class FSMConfig(Settings):
+    """Thresholds (m, m/s) and timeouts (s) of the one-flower FSM.
 
     Timeouts may be ``math.inf`` (disabled). Defaults suit the SkyGrip envs:
     success is the EE within 5 cm, the UAV body stays 0.10-0.30 m from the
-    flower, the target sits 0.04 m off the flower surface.
+    flower, the target sits 0.04 m off the flower surface. Ordering rules:
+    ``hold_tol <= hold_exit_tol < inf``, ``hold_exit_tol <= done_exit_tol``,
+    ``hold_exit_tol < align_recover_tol``, ``recover_min_time <= recover_timeout``.
     """
 
-    min_confidence: float = 0.5  # [0, 1], to acquire a target
-    lost_timeout: float = 1.0  # s without a sighting before the target counts as lost
-    approach_tol: float = 0.10  # m, UAV to standoff to start ALIGN
-    v_tol: float = 0.20  # m/s, UAV speed to start ALIGN
-    hold_tol: float = 0.03  # m, EE error to enter HOLD
-    hold_exit_tol: float = 0.05  # m, EE error to leave HOLD (>= hold_tol)
-    done_exit_tol: float = 0.10  # m, EE error to leave DONE (>= hold_exit_tol)
-    align_recover_tol: float = 0.30  # m, EE error in ALIGN that aborts to RECOVER
-    # rad, heading error (facing the flower) to start ALIGN: the arm reaches in the body's y-z
-    # plane, so reaching while turned away moves the end-effector along the flower's normal.
-    align_heading_tol: float = math.pi
-    hold_duration: float = 2.0  # s in HOLD before DONE
-    min_body_clearance: float = 0.06  # m, UAV body to flower surface
-    min_ee_clearance: float = 0.015  # m, EE to flower surface
-    # m, the least EE clearance the controller's plan predicts (FSMInputs.planned_ee_clearance)
-    # below which the machine goes to RECOVER (and stays there). 0: off.
-    min_planned_ee_clearance: float = 0.0
-    clearance_margin: float = 0.03  # m, extra clearance to leave RECOVER
-    search_timeout: float = 30.0  # s
-    approach_timeout: float = 30.0  # s
-    align_timeout: float = 15.0  # s
-    recover_min_time: float = 1.0  # s
-    recover_timeout: float = 10.0  # s (>= recover_min_time)
+    error = FSMConfigError
 
-    def __post_init__(self) -> None:
-        # Open ends become the nearest float inside them (check_range's bounds are closed):
-        # tolerances must be > 0, clearances finite, timeouts may be inf (disabled).
-        positive_finite, finite, positive = (above(0.0), FINITE), (0.0, FINITE), (above(0.0), math.inf)
-        bounds = {
-            "min_confidence": (0.0, 1.0),
-            **dict.fromkeys(("approach_tol", "v_tol", "hold_tol", "hold_duration"), positive_finite),
-            "align_heading_tol": (above(0.0), math.pi),
-            **dict.fromkeys(("lost_timeout", "min_body_clearance", "min_ee_clearance", "clearance_margin",
-                             "min_planned_ee_clearance"), finite),
-            **dict.fromkeys(("search_timeout", "approach_timeout", "align_timeout", "recover_min_time"),
-                            positive),
-        }
-        with errors_as(FSMConfigError):
-            for f in fields(self):
-                low, high = bounds.get(f.name, (-math.inf, math.inf))  # the rest: ordering rules below
-                check_real(f"FSMConfig.{f.name}", getattr(self, f.name), low, high)
+    min_confidence: float = setting(0.5, real(0.0, 1.0), "detection confidence to acquire a target")
+    lost_timeout: float = setting(1.0, _FINITE, "s without a sighting before the target counts as lost")
+    approach_tol: float = setting(0.10, _POSITIVE_FINITE, "m, UAV to standoff to start ALIGN")
+    v_tol: float = setting(0.20, _POSITIVE_FINITE, "m/s, UAV speed to start ALIGN")
+    hold_tol: float = setting(0.03, _POSITIVE_FINITE, "m, EE error to enter HOLD")
+    hold_exit_tol: float = setting(0.05, _ORDERED, "m, EE error to leave HOLD (>= hold_tol)")
+    done_exit_tol: float = setting(0.10, _ORDERED, "m, EE error to leave DONE (>= hold_exit_tol)")
+    align_recover_tol: float = setting(0.30, _ORDERED, "m, EE error in ALIGN that aborts to RECOVER")
+    align_heading_tol: float = setting(math.pi, real(above(0.0), math.pi, "> 0 to pi"),
+                                       "rad, heading error to start ALIGN (the arm reaches in the body's "
+                                       "y-z plane)")
+    hold_duration: float = setting(2.0, _POSITIVE_FINITE, "s in HOLD before DONE")
+    min_body_clearance: float = setting(0.06, _FINITE, "m, UAV body to flower surface")
+    min_ee_clearance: float = setting(0.015, _FINITE, "m, EE to flower surface")
+    min_planned_ee_clearance: float = setting(0.0, _FINITE, "m, the least EE clearance the controller's plan "
+                                                            "may predict (0: off)")
+    clearance_margin: float = setting(0.03, _FINITE, "m, extra clearance to leave RECOVER")
+    search_timeout: float = setting(30.0, _TIMEOUT, "s")
+    approach_timeout: float = setting(30.0, _TIMEOUT, "s")
+    align_timeout: float = setting(15.0, _TIMEOUT, "s")
+    recover_min_time: float = setting(1.0, _TIMEOUT, "s in RECOVER before it may end")
+    recover_timeout: float = setting(10.0, _ORDERED, "s (>= recover_min_time)")
+
+    def check(self) -> None:
         # Hysteresis bands and timeouts bounded by another parameter.
         ordered = (
             ("hold_exit_tol", self.hold_tol, FINITE, "hold_tol <= hold_exit_tol < inf"),
@@ -346,12 +340,12 @@ class Transition(NamedTuple):
     reason: str
 
 
-class MissionFSM:
+class FlowerFSM:
     """Stateful wrapper of :func:`transition` with a transition log.
 
     Example::
 
-        fsm = MissionFSM()
+        fsm = FlowerFSM()
         seen = FSMInputs(
             t=0.0, target_known=True, target_confidence=0.9, time_since_seen=0.0
         )

@@ -24,12 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from skygrip_agents.fsm import FSMInputs, Mode
-from skygrip_agents.settings import ExpertSettings
+from skygrip_agents.expert.fsm import FSMInputs, Mode
+from skygrip_agents.expert.settings import ExpertSettings
 from skygrip_env import facing_yaw, quat_to_mat, standoff_uav_pos, wrap_angle, yaw_of_quat
 from skygrip_env import robot_spec as spec
 
-__all__ = ["ARM_HANG", "WEIGHT", "Guidance", "Standoff", "Target", "ee_above", "push_toward"]
+__all__ = ["ARM_HANG", "WEIGHT", "Guidance", "Standoff", "Target", "ee_above", "flower_surface", "push_toward"]
 
 ARM_HANG = float(spec.arm_forward_kinematics(np.zeros(2))[2])  # m, EE below the body (< 0), arm straight
 # Per step: the wind level rises within a few steps of a gust and decays over ~2 s, so the
@@ -85,6 +85,11 @@ WEIGHT = spec.TOTAL_MASS * spec.GRAVITY
 def push_toward(force: np.ndarray, normal: np.ndarray) -> float:
     """The part (N, >= 0) of ``force`` (world) that pushes toward the flower facing ``normal``."""
     return max(0.0, -float(np.dot(force, normal)))
+
+
+def flower_surface(target: Target, standoff: float) -> np.ndarray:
+    """The flower's surface point (m, world) behind ``target``: ``standoff`` (m) in along its normal."""
+    return target.position - standoff * target.normal
 
 
 def ee_above(target: Target, p: np.ndarray) -> float:
@@ -186,7 +191,7 @@ class Guidance:
     # ------------------------------------------------------------------ FSM inputs
     def surface(self, target: Target) -> np.ndarray:
         """The flower's surface point (m, world) behind ``target``: ``standoff`` in along its normal."""
-        return target.position - self.settings.standoff * target.normal
+        return flower_surface(target, self.settings.standoff)
 
     def fsm_inputs(self, t: float, target: Target | None, p: np.ndarray, v: np.ndarray,
                    ee: np.ndarray, quat: np.ndarray | None = None,
@@ -302,8 +307,7 @@ class Guidance:
         less 5 cm out from it; else None (and the flower is forgotten). A search that starts
         there (the target lost in RECOVER: the camera, on the arm, does not see the flower from
         above it) would otherwise sink to ``search_altitude`` in front of the head, or turn the
-        end-effector across it, with no barrier on (report seed 100038, Align, camera mount
-        error: the plate sank onto the top petals)."""
+        end-effector across it, with no barrier on (the plate can sink onto the head's top petals)."""
         last = self._last_target
         if last is None:
             return None

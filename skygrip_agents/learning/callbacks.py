@@ -1,11 +1,16 @@
 """Training callbacks: evaluation with shared normalization, best-model statistics, progress,
-and a start-spread curriculum."""
+and a start-spread curriculum (stable-baselines3 classes: the ``train`` extra)."""
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+import yaml
 from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
+
+from skygrip_agents.common.files import write_atomic
+from skygrip_env import ConfigError
 
 __all__ = ["SyncNormalizeEval", "SaveNormalizeWithBest", "ProgressCallback", "StartSpreadCurriculum",
            "check_curriculum"]
@@ -24,8 +29,6 @@ def check_curriculum(value) -> dict | None:
 
     ``true`` takes every default; a mapping may set ``start``, ``step``, ``success``, ``episodes``.
     """
-    from skygrip_env import ConfigError
-
     if value is None or value is False:
         return None
     if value is True:
@@ -62,8 +65,6 @@ class SyncNormalizeEval(EvalCallback):
         Without this a resumed run's ``evaluations.npz`` would restart empty and its
         first evaluation would replace ``best_model.zip`` whatever its score.
         """
-        import numpy as np
-
         if not evaluations.is_file():
             return
         past = np.load(evaluations)
@@ -105,7 +106,7 @@ class ProgressCallback(BaseCallback):
 
     def _on_training_start(self) -> None:
         try:
-            from tqdm import tqdm
+            from tqdm import tqdm  # optional (the eval extra): a bar only where it is installed
         except ImportError:
             return
         self._bar = tqdm(total=self._total, initial=self.model.num_timesteps, desc=self._description,
@@ -145,8 +146,6 @@ class StartSpreadCurriculum(BaseCallback):
         self._outcomes: list[bool] = []
         self._started: list[float] = []
         if self._path is not None and self._path.is_file():  # a resumed run carries on
-            import yaml
-
             saved = yaml.safe_load(self._path.read_text()) or {}
             self.spread = float(saved.get("start_spread", self.spread))
             self.history = list(saved.get("history", []))
@@ -180,8 +179,4 @@ class StartSpreadCurriculum(BaseCallback):
         self.history.append({"timesteps": int(self.num_timesteps), "start_spread": self.spread,
                              **({} if rate is None else {"success_rate": round(rate, 3)})})
         if self._path is not None:
-            import yaml
-
-            from skygrip_agents.evaluation import write_atomic
-
             write_atomic(self._path, yaml.safe_dump({"start_spread": self.spread, "history": self.history}))

@@ -25,6 +25,9 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
+from skygrip_agents.common.seeds import check_development_seeds
+from skygrip_agents.evaluation import AgentFactory
+from skygrip_agents.mission import ClassicalExpert
 from skygrip_env import ConfigError
 
 __all__ = ["INFO_KEYS", "collect_demos", "load_demos", "require_minari"]
@@ -36,7 +39,7 @@ INFO_KEYS = ("is_success", "ee_error", "flower_contact")
 def require_minari():
     """The ``minari`` module, or a ConfigError naming the extra to install."""
     try:
-        import minari
+        import minari  # heavy and optional (the data extra): loaded on first use
     except ImportError as exc:
         raise ConfigError("the demonstration datasets need Minari: pip install 'skygrip[data]' "
                           "(minari[hdf5])") from exc
@@ -44,7 +47,7 @@ def require_minari():
 
 
 def _step_callback():
-    from minari import StepDataCallback
+    StepDataCallback = require_minari().StepDataCallback  # noqa: N806  (a class)
 
     class MetricInfos(StepDataCallback):
         """Keeps the metric's info entries only (the rest vary in type between steps)."""
@@ -71,31 +74,33 @@ def _episode_return(env: gym.Env, policy, seed: int) -> float:
 
 
 def collect_demos(env_id: str, episodes: int, dataset_id: str, *, seed: int = 0,
-                  env_kwargs: dict[str, Any] | None = None, agent: str = "expert",
+                  env_kwargs: dict[str, Any] | None = None, agent: AgentFactory | None = None,
                   ref_episodes: int = 10, progress: bool = False):
-    """Record ``episodes`` episodes of ``agent`` on ``env_id`` into the Minari dataset ``dataset_id``.
+    """Record ``episodes`` episodes of ``agent`` (a factory; default the classical expert) on
+    ``env_id`` into the Minari dataset ``dataset_id``; seeds ``seed`` .. ``seed + episodes - 1``
+    must be development seeds.
 
     Returns the ``MinariDataset``. An existing ``dataset_id`` raises ConfigError
     (delete it with ``minari delete ID``); nothing is written if collection fails.
     """
     minari = require_minari()
-    from skygrip_agents.baselines import make_agent
-
+    agent = agent if agent is not None else ClassicalExpert()
     if episodes < 1:
         raise ConfigError(f"episodes={episodes} must be at least 1")
+    check_development_seeds(seed, episodes, "demonstrations")
     if dataset_id in minari.list_local_datasets():
         raise ConfigError(f"dataset {dataset_id!r} exists already; choose another id or delete it "
                           f"(minari delete {dataset_id})")
     env_kwargs = dict(env_kwargs or {})
     env = gym.make(env_id, **env_kwargs)
     collector = minari.DataCollector(env, step_data_callback=_step_callback(), record_infos=True)
-    player = make_agent(agent, env)
+    player = agent(env)
     returns, successes = [], 0
     iterator = range(episodes)
     if progress:
-        from tqdm import tqdm
+        from tqdm import tqdm  # the eval extra, for the progress bar only
 
-        iterator = tqdm(iterator, desc=f"{agent} on {env_id}", unit="episode")
+        iterator = tqdm(iterator, desc=f"{agent.name} on {env_id}", unit="episode")
     for i in iterator:
         obs, _ = collector.reset(seed=seed + i)
         player.reset(seed + i)
@@ -111,14 +116,14 @@ def collect_demos(env_id: str, episodes: int, dataset_id: str, *, seed: int = 0,
     ref_min = float(np.mean([_episode_return(random_env, lambda _: random_env.action_space.sample(), seed + i)
                              for i in range(ref_episodes)]))
     random_env.close()
-    description = (f"{agent} on {env_id} ({env_kwargs or 'default settings'}), {episodes} episodes from seed "
+    description = (f"{agent.name} on {env_id} ({env_kwargs or 'default settings'}), {episodes} episodes from seed "
                    f"{seed} (episode i reset with seed {seed} + i); success {successes}/{episodes} on the "
                    "5 cm contactless metric. Infos: is_success, ee_error (m), flower_contact. "
                    "ref_min_score: uniform random actions; ref_max_score: the recorded agent.")
     with warnings.catch_warnings():  # Minari asks for an e-mail address; the project has none to give
         warnings.filterwarnings("ignore", message=".*author_email.*")
         dataset = collector.create_dataset(
-            dataset_id=dataset_id, eval_env=gym.spec(env_id), algorithm_name=f"SkyGrip {agent}",
+            dataset_id=dataset_id, eval_env=gym.spec(env_id), algorithm_name=f"SkyGrip {agent.name}",
             author="SkyGrip", code_permalink="scripts/collect_demos.py", ref_min_score=ref_min,
             ref_max_score=float(np.mean(returns)), description=description,
             requirements=[f"skygrip=={skygrip_env.__version__}"])

@@ -1,23 +1,52 @@
-"""The hold margin: a learned policy fed a target moved out along the flower's facing normal.
+"""What a learned state policy is fed: the observation frame, the fine features and the hold margin.
 
-A policy trained to hold the pollination point holds, on average, on it; some of the
-spread brings the plate onto the petals. Feeding it the point moved ``margin`` (m) out
-along the flower's normal, toward the vehicle, makes it hold that much clear, with its
-weights unchanged. It is a setting of a shipped policy (``hold_margin`` in a BC /
-DAgger / student ``policy.pt`` or in an SB3 run's ``config.yml``; ``scripts/ship_policy.py
---hold-margin``), never of the env: the success metric still measures the true point.
+Three settings of a policy file (a BC / DAgger ``policy.pt``, an SB3 run's ``config.yml``)
+change what its network sees, never the env:
+
+* ``obs_frame``: ``"heading"`` reads the state in the heading frame
+  (:func:`skygrip_env.to_heading_frame`), as it was trained;
+* ``fine_features``: appends :func:`skygrip_env.fine_features` (squashed copies of the last
+  centimetres and cm/s, which the metre-scale normalization would hide);
+* ``hold_margin`` (m): the hold margin. A policy trained to hold the pollination point holds,
+  on average, on it; some of the spread brings the plate onto the petals. Feeding it the
+  point moved ``hold_margin`` out along the flower's normal, toward the vehicle, makes it hold
+  that much clear, with its weights unchanged (``scripts/ship_policy.py --hold-margin``). The
+  success metric still measures the true point.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
-from skygrip_env import ConfigError, state_layout
+from skygrip_agents.common.settings import Settings, choice, flag, real, setting
+from skygrip_env import OBS_FRAMES, state_layout, to_heading_frame
+from skygrip_env import fine_features as add_fine_features
+
+__all__ = ["MAX_HOLD_MARGIN", "PolicyInputs", "aim_short", "prepare_states"]
 
 _STATE = state_layout("state")  # the state observation's fields
 
 #: m, the largest ``hold_margin`` a policy may carry (the success ball's radius is 5 cm).
 MAX_HOLD_MARGIN = 0.05
+
+
+@dataclass(frozen=True)
+class PolicyInputs(Settings):
+    """A learned state policy's input settings (see the module docstring)."""
+
+    obs_frame: str = setting("world", choice(OBS_FRAMES), "the frame of the state the network reads")
+    fine_features: bool = setting(False, flag(), "append skygrip_env.fine_features to the state")
+    hold_margin: float = setting(0.0, real(0.0, MAX_HOLD_MARGIN), "m, the target fed to the network moved "
+                                                                  "this far out along the flower's normal")
+
+    @classmethod
+    def of(cls, record: Mapping[str, Any]) -> PolicyInputs:
+        """The input settings in a policy's settings record (other keys ignored; absent ones default)."""
+        return cls.from_mapping({k: record[k] for k in cls.field_names() if k in record})
 
 
 def aim_short(obs: np.ndarray, margin: float) -> np.ndarray:
@@ -28,14 +57,12 @@ def aim_short(obs: np.ndarray, margin: float) -> np.ndarray:
     return moved
 
 
-def hold_margin_of(settings: dict) -> float:
-    """A policy's ``hold_margin`` (m, 0 if unset): how far out along the flower's facing normal
-    the agent moves the target it feeds the network, so the policy holds that much clear."""
-    try:
-        margin = float(settings.get("hold_margin", 0.0))
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"hold_margin={settings.get('hold_margin')!r} must be a number of metres "
-                          f"within [0, {MAX_HOLD_MARGIN}]") from exc
-    if not 0.0 <= margin <= MAX_HOLD_MARGIN:
-        raise ConfigError(f"hold_margin={margin} must be within [0, {MAX_HOLD_MARGIN}] m")
-    return margin
+def prepare_states(states: np.ndarray, obs_frame: str, fine_features: bool = False) -> np.ndarray:
+    """A state policy's input: the (N, 32) state vectors in ``obs_frame``, and with ``fine_features``
+    the squashed copies of :func:`skygrip_env.fine_features` appended (``tanh(target_rel / 0.1 m)``,
+    ``tanh(uav_vel / 0.2 m/s)``: on Approach the normalization's scale is metres, and the
+    last centimetres that decide the hold would be a few hundredths of a standard deviation)."""
+    states = np.asarray(states, dtype=np.float32)
+    if obs_frame == "heading":
+        states = np.stack([to_heading_frame(s, "state") for s in states])
+    return add_fine_features(states) if fine_features else states

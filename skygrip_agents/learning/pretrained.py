@@ -1,13 +1,14 @@
-"""The shipped policies: trained stable-baselines3 models packaged with ``skygrip_agents``.
+"""The shipped policies: trained models packaged with ``skygrip_agents`` (``pretrained:NAME``).
 
 A policy lives in ``policies/<env_id>/<algo>/`` (beside this module) and holds
 ``model.zip``, optionally ``vecnormalize.pkl`` (the observation statistics saved
 with the model), ``config.yml`` (its hyperparameters), ``args.yml`` (the training
 arguments, ``algo`` among them), ``command.txt`` (the command that trained it) and
-``result.json`` (its evaluate.py summary on the report seeds, 100000 up). A folder
-counts as shipped when it has ``model.zip`` (stable-baselines3) or ``policy.pt`` (a BC or
-DAgger policy of :mod:`skygrip_agents.imitation`, folders ``bc`` and ``dagger``, or the
-camera-only student of :mod:`skygrip_agents.student`, folder ``student``).
+``result.json`` (its evaluate.py summary on the report seeds). A folder counts as
+shipped when it has ``model.zip`` (stable-baselines3) or ``policy.pt`` (a BC or DAgger
+policy of :mod:`skygrip_agents.learning.imitation`, folders ``bc`` and ``dagger``, or the
+camera-only student of :mod:`skygrip_agents.learning.student`, folder ``student``).
+:func:`~skygrip_agents.learning.loaders.pretrained_agent` builds the agent of one.
 ``policies/index.yml`` maps each env id to its best from-scratch RL policy::
 
     SkyGrip-Hover-v0:
@@ -29,7 +30,7 @@ __all__ = ["POLICIES", "ALIASES", "available", "policy_dir", "read_index", "poli
 POLICIES = Path(__file__).resolve().parent / "policies"  # the package's policies folder
 ALIASES = ("rl",)  # names resolved through index.yml
 MODEL = "model.zip"
-TORCH_MODEL = "policy.pt"  # BC / DAgger policies (skygrip_agents.imitation) and the student
+TORCH_MODEL = "policy.pt"  # BC / DAgger policies (skygrip_agents.learning.imitation) and the student
 
 
 def read_index(root: Path | None = None) -> dict[str, dict[str, str]]:
@@ -37,7 +38,7 @@ def read_index(root: Path | None = None) -> dict[str, dict[str, str]]:
 
     A malformed index raises :class:`skygrip_env.ConfigError`.
     """
-    import yaml
+    import yaml  # the train extra
 
     path = _root(root) / "index.yml"
     if not path.is_file():
@@ -97,7 +98,7 @@ def policy_dir(env_id: str, name: str, *, root: Path | None = None) -> Path:
 
 def policy_algo(folder: Path) -> str:
     """The algorithm of a policy folder: ``algo`` in its ``args.yml``, else the folder's name."""
-    import yaml
+    import yaml  # the train extra
 
     args = Path(folder) / "args.yml"
     if args.is_file():

@@ -18,11 +18,14 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from skygrip_agents.evaluation import evaluate, write_json
-from skygrip_agents.training import REPORT_SEEDS, checkpoints
+from skygrip_agents.common.files import write_json
+from skygrip_agents.common.seeds import check_development_seeds
+from skygrip_agents.evaluation import run_episodes
+from skygrip_agents.learning.runs import checkpoints
+from skygrip_agents.learning.sb3 import SB3Model
 from skygrip_env import ConfigError
 
-__all__ = ["candidates", "check_development_seeds", "select_checkpoint"]
+__all__ = ["candidates", "select_checkpoint"]
 
 _RUN_FILES = ("config.yml", "args.yml")
 
@@ -37,13 +40,6 @@ def candidates(run: Path) -> list[tuple[str, Path, Path | None]]:
         found.append(("best_model", best, stats if stats.is_file() else None))
     found += [(f"checkpoint_{steps}", path, stats) for steps, path, stats in checkpoints(run)]
     return found
-
-
-def check_development_seeds(seed: int, episodes: int) -> None:
-    """ConfigError unless seeds ``seed`` .. ``seed + episodes - 1`` all lie below the report seeds."""
-    if seed < 0 or seed + episodes > REPORT_SEEDS:
-        raise ConfigError(f"seeds {seed}..{seed + episodes - 1}: selection must use development seeds, "
-                          f"0..{REPORT_SEEDS - 1}, below the report seeds ({REPORT_SEEDS} up)")
 
 
 def _stage(run: Path, model: Path, stats: Path | None, folder: Path) -> Path:
@@ -70,7 +66,7 @@ def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, wo
         raise ConfigError(f"episodes={episodes} must be >= 1")
     check_development_seeds(seed, episodes)
     if env_id is None:
-        import yaml
+        import yaml  # the train extra
 
         args = run / "args.yml"
         record = yaml.safe_load(args.read_text()) if args.is_file() else None
@@ -85,8 +81,8 @@ def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, wo
     with tempfile.TemporaryDirectory(prefix="skygrip-select-") as tmp:
         for name, model, stats in found:
             path = _stage(run, model, stats, Path(tmp) / name)
-            summary = evaluate(env_id, f"sb3:{path}", episodes, seed, workers=workers,
-                               progress=progress).summary()
+            player = SB3Model(str(path), name=f"sb3:{path}")
+            summary = run_episodes(env_id, player, episodes, seed, workers=workers, progress=progress).summary()
             success, contact = float(summary["success_rate"]), float(summary["flower_contact_rate"])
             scored.append({"name": name, "model": str(model.relative_to(run)), "success_rate": success,
                            "flower_contact_rate": contact, "score": success - contact,

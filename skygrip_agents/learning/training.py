@@ -1,7 +1,9 @@
-"""Train stable-baselines3 baselines on the SkyGrip envs (train.py's logic; needs the ``train`` extra).
+"""Train stable-baselines3 baselines on the SkyGrip envs (train.py's logic; needs the ``train`` extra,
+which this module imports: :mod:`skygrip_agents.learning` loads it on first use).
 
-Hyperparameters come from ``hyperparams/<algo>.yml`` keyed by env id (``default``
-first, then the id's overrides, then the caller's). Each run writes
+Hyperparameters come from the packaged recipe ``recipes/<algo>.yml`` keyed by env id
+(:mod:`~skygrip_agents.learning.recipes`: ``default`` first, then the id's overrides, then the
+caller's). Each run writes
 ``<out>/<algo>/<env>_<n>/``: ``model.zip`` (final) with ``vecnormalize_final.pkl``,
 ``best_model.zip`` with ``vecnormalize.pkl`` (saved together at each new best, when
 observations are normalized), ``evaluations.npz``, ``config.yml`` (the merged
@@ -11,77 +13,54 @@ wraps every env in :class:`skygrip_env.HeadingFrame` and ``fine_features: true``
 saved policy applies the same transforms when evaluate.py loads it). ``curriculum:
 {start, step, success, episodes}`` starts the training envs at ``start_spread=start``
 and widens it as their episodes succeed
-(:class:`skygrip_agents.callbacks.StartSpreadCurriculum`, ``RUN/curriculum.yml``);
+(:class:`skygrip_agents.learning.callbacks.StartSpreadCurriculum`, ``RUN/curriculum.yml``);
 evaluation always scores the full task. The evaluation
-episodes during training start from seed ``seed + 10_000``, below the report seeds
-(100,000 up).
+episodes during training start from seed ``seed + 10_000``, below the report seeds.
 """
 
 from __future__ import annotations
 
-import ast
-import re
 import time
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import torch
 import yaml
+from stable_baselines3 import HerReplayBuffer
+from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
 
 import skygrip_env  # noqa: F401  (registers the ids)
+from skygrip_agents.common.seeds import check_development_seeds
+from skygrip_agents.evaluation import default_workers
+from skygrip_agents.learning.callbacks import (
+    ProgressCallback,
+    SaveNormalizeWithBest,
+    StartSpreadCurriculum,
+    SyncNormalizeEval,
+    check_curriculum,
+)
+from skygrip_agents.learning.recipes import RUN_KEYS, load_hyperparams, parse_policy_kwargs
+from skygrip_agents.learning.runs import latest_checkpoint, next_run_dir, write_records
+from skygrip_agents.learning.sb3 import ALGOS, algo_class
+from skygrip_agents.learning.selection import select_checkpoint
 from skygrip_env import ConfigError, check_obs_frame, wrap_observations
 
-__all__ = ["ALGOS", "HYPERPARAMS", "EVAL_SEED_OFFSET", "REPORT_SEEDS", "load_hyperparams", "next_run_dir",
-           "build_model", "algo_class", "parse_policy_kwargs", "train"]
+__all__ = ["EVAL_SEED_OFFSET", "build_model", "train"]
 
-ALGOS = ("ppo", "sac", "td3", "tqc")  # tqc: sb3-contrib
-HYPERPARAMS = Path(__file__).resolve().parents[1] / "hyperparams"  # the repository's hyperparams/
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
-REPORT_SEEDS = 100_000  # the reported figures' seeds start here: training never sees them
-_CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")  # CheckpointCallback's file names
-_RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
-             "obs_frame", "fine_features", "select_checkpoint", "curriculum")
-
-
-def load_hyperparams(algo: str, env_id: str, path: Path | None = None) -> dict[str, Any]:
-    """Merged hyperparameters: ``default`` then the env id's section of the YAML file."""
-    path = Path(path) if path else HYPERPARAMS / f"{algo}.yml"
-    try:
-        table = yaml.safe_load(path.read_text()) or {}
-    except OSError as exc:
-        raise ConfigError(f"hyperparameters {path}: {exc.strerror or exc} (pass hyperparams=PATH, "
-                          f"train.py --hyperparams PATH)") from exc
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"hyperparameters {path} are not valid YAML: {exc}") from exc
-    if not isinstance(table, dict):
-        raise ConfigError(f"hyperparameters {path}: expected a mapping of sections, "
-                          f"got {type(table).__name__}")
-    params = dict(table.get("default", {}))
-    params.update(table.get(env_id, {}))
-    return params
-
-
-def next_run_dir(out: Path, algo: str, env_id: str) -> Path:
-    """Create and return ``out/algo/env_id_<n>`` with the next free ``n``."""
-    base = out / algo
-    base.mkdir(parents=True, exist_ok=True)
-    suffixes = (p.name.rsplit("_", 1)[1] for p in base.glob(f"{env_id}_*"))
-    taken = [int(s) for s in suffixes if s.isdigit()]
-    run = base / f"{env_id}_{max(taken, default=0) + 1}"
-    run.mkdir()
-    return run
 
 
 def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool, verbose: int = 1,
                 tensorboard_log: str | None = None):
     """The stable-baselines3 model for ``params`` (run keys such as ``n_envs`` left out)."""
-    kwargs = {k: v for k, v in params.items() if k not in _RUN_KEYS}
+    kwargs = {k: v for k, v in params.items() if k not in RUN_KEYS}
     if isinstance(kwargs.get("policy_kwargs"), str):
         kwargs["policy_kwargs"] = parse_policy_kwargs(kwargs["policy_kwargs"])
     policy = params.get("policy", "MlpPolicy")
     if her:
-        from stable_baselines3 import HerReplayBuffer
-
         policy = "MultiInputPolicy"
         kwargs.update(replay_buffer_class=HerReplayBuffer,
                       replay_buffer_kwargs=dict(n_sampled_goal=4, goal_selection_strategy="future"))
@@ -89,37 +68,6 @@ def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool, ve
         policy = "MultiInputPolicy"
     return algo_class(algo)(policy, env, seed=seed, verbose=verbose, device="cpu",
                             tensorboard_log=tensorboard_log, **kwargs)
-
-
-def algo_class(algo: str):
-    """The stable-baselines3 (or sb3-contrib, for ``tqc``) class of ``algo``."""
-    if algo == "tqc":
-        try:
-            from sb3_contrib import TQC
-        except ImportError as exc:
-            raise ConfigError("algo='tqc' needs sb3-contrib (pip install sb3-contrib)") from exc
-        return TQC
-    import stable_baselines3 as sb3
-
-    cls = getattr(sb3, algo.upper(), None)  # any stable-baselines3 algorithm loads (a2c, ddpg, ...)
-    if not isinstance(cls, type):
-        raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)} "
-                          "or another stable-baselines3 algorithm")
-    return cls
-
-
-def parse_policy_kwargs(text: str) -> dict:
-    """Parse ``dict(...)`` / ``{...}`` policy kwargs without eval()."""
-    tree = ast.parse(text, mode="eval").body
-    if isinstance(tree, ast.Call) and getattr(tree.func, "id", None) == "dict":
-        return {kw.arg: _literal(kw.value) for kw in tree.keywords}
-    return ast.literal_eval(text)
-
-
-def _literal(node):
-    if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "dict":
-        return {kw.arg: _literal(kw.value) for kw in node.keywords}
-    return ast.literal_eval(node)
 
 
 def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: dict[str, Any] | None = None,
@@ -139,27 +87,13 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     Writes TensorBoard logs (``tb/``), ``checkpoints/`` and ``timing.yml`` (wall
     seconds, env steps, env steps/s) and, with a curriculum, ``curriculum.yml``. A recipe
     with ``select_checkpoint: {episodes: N, seed: S}`` then picks the model on development
-    seeds (:func:`skygrip_agents.selection.select_checkpoint`, into ``RUN/selected/``).
+    seeds (:func:`skygrip_agents.learning.selection.select_checkpoint`, into ``RUN/selected/``).
     Bad settings raise :class:`skygrip_env.ConfigError`.
     """
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
-
-    from skygrip_agents.callbacks import (
-        ProgressCallback,
-        SaveNormalizeWithBest,
-        StartSpreadCurriculum,
-        SyncNormalizeEval,
-        check_curriculum,
-    )
-
     if algo not in ALGOS:
         raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)}")
-    if seed + EVAL_SEED_OFFSET >= REPORT_SEEDS:
-        raise ConfigError(f"seed={seed}: the evaluation seeds from {seed + EVAL_SEED_OFFSET} would reach "
-                          f"the report seeds ({REPORT_SEEDS} up); use a seed below "
-                          f"{REPORT_SEEDS - EVAL_SEED_OFFSET}")
+    check_development_seeds(seed, EVAL_SEED_OFFSET + 1, f"seed={seed} (its evaluations from seed + "
+                            f"{EVAL_SEED_OFFSET})")
     if record is None:
         record = dict(algo=algo, env=env_id, env_kwargs=dict(env_kwargs or {}), timesteps=timesteps,
                       n_envs=n_envs, seed=seed, her=her, hyperparams=hyperparams, eval_freq=eval_freq,
@@ -209,11 +143,9 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs, **wrapper)
     if resume is None:
         run = next_run_dir(Path(out), algo, env_id)
-        (run / "config.yml").write_text(yaml.safe_dump(params))
-        (run / "args.yml").write_text(yaml.safe_dump({k: str(v) if isinstance(v, Path) else v
-                                                      for k, v in record.items()}))
+        write_records(run, params, record)
     normalize = bool(params.get("normalize", False)) and not her
-    checkpoint, stats = _latest_checkpoint(run) if resume is not None else (None, None)
+    checkpoint, stats = latest_checkpoint(run) if resume is not None else (None, None)
     if resume is not None and checkpoint is None:
         raise ConfigError(f"resume={str(run)!r}: no checkpoint in {run / 'checkpoints'}")
     if normalize:
@@ -242,8 +174,6 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         callbacks.append(StartSpreadCurriculum(**curriculum, path=run / "curriculum.yml"))
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
-    import torch
-
     threads = torch.get_num_threads()
     if n_envs > 1:
         # The envs' subprocesses fill the cores; a second torch thread then spin-waits
@@ -268,9 +198,6 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     env.close()
     eval_env.close()
     if selection:
-        from skygrip_agents.evaluation import default_workers
-        from skygrip_agents.selection import select_checkpoint
-
         select_checkpoint(run, selection["episodes"], selection["seed"], workers=default_workers(),
                           env_id=env_id)
     return run
@@ -290,34 +217,13 @@ def _selection_of(params: dict[str, Any]) -> dict[str, int] | None:
         raise ConfigError(f"select_checkpoint.episodes={episodes!r} must be an integer >= 1")
     if not isinstance(seed, int) or isinstance(seed, bool):
         raise ConfigError(f"select_checkpoint.seed={seed!r} must be an integer")
-    from skygrip_agents.selection import check_development_seeds
-
     check_development_seeds(seed, episodes)
     return {"episodes": episodes, "seed": seed}
 
 
-def checkpoints(run: Path) -> list[tuple[int, Path, Path | None]]:
-    """``(env steps, checkpoints/rl_model_<N>_steps.zip, its VecNormalize stats or None)`` of a run,
-    by step."""
-    found = []
-    for path in (Path(run) / "checkpoints").glob("rl_model_*_steps.zip"):
-        match = _CHECKPOINT.fullmatch(path.name)
-        if match:
-            steps = int(match.group(1))
-            stats = path.with_name(f"rl_model_vecnormalize_{steps}_steps.pkl")
-            found.append((steps, path, stats if stats.is_file() else None))
-    return sorted(found, key=lambda item: item[0])
-
-
-def _latest_checkpoint(run: Path) -> tuple[Path | None, Path | None]:
-    """(newest ``checkpoints/rl_model_<N>_steps.zip``, its VecNormalize stats or None)."""
-    found = checkpoints(run)
-    return found[-1][1:] if found else (None, None)
-
-
 def _has_tensorboard() -> bool:
     try:
-        import tensorboard  # noqa: F401
+        import tensorboard  # noqa: F401  (optional: TensorBoard logs only when it is installed)
     except ImportError:
         return False
     return True

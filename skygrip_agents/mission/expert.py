@@ -3,7 +3,7 @@
 The paper's mission FSM ends in *continue the mission*; this layer does that on
 top of the one-flower :class:`~skygrip_agents.ExpertAgent`:
 
-    TRANSIT    fly a route (:mod:`~skygrip_agents.route`: the farm's lanes, or over the
+    TRANSIT    fly a route (:mod:`~skygrip_agents.mission.route`: the farm's lanes, or over the
                top) to the next flower's pre-standoff point, arm at rest
     POLLINATE  the one-flower expert (FSM, MPPI, IK) on that flower until it is done
     SCAN       (rgbd only) patrol the aisles facing the benches while no flower that is
@@ -27,28 +27,19 @@ import math
 
 import numpy as np
 
-from skygrip_agents.expert import ExpertAgent
-from skygrip_agents.guidance import Standoff, Target
-from skygrip_agents.route import LAYOUTS, RouteFollower, plan_route, route_length
-from skygrip_agents.settings import ExpertSettings, settings_for_env
-from skygrip_env import (
-    ConfigError,
-    check_choice,
-    check_int,
-    check_range,
-    state_layout,
-    wrap_angle,
-    yaw_of_quat,
-)
+from skygrip_agents.common.agent import SB3Predict
+from skygrip_agents.expert import ExpertAgent, ExpertSettings, Standoff, Target, settings_for_env
+from skygrip_agents.mission.patrol import patrol_legs
+from skygrip_agents.mission.route import LAYOUTS, RouteFollower, plan_route, route_length
+from skygrip_agents.mission.settings import MissionSettings
+from skygrip_agents.perception import Perception
+from skygrip_env import ConfigError, check_choice, check_int, mission_layout, state_layout, wrap_angle, yaw_of_quat
 from skygrip_env import farm_layout as farm
 
-__all__ = ["MissionExpert", "MissionPhase", "MissionSettings"]
+__all__ = ["KnownFlower", "MissionExpert", "MissionPhase"]
 
-_BASE = state_layout("state").size  # 32: the one-flower state; the mission's slots follow
-_SLOT = 8
-_TARGET_REL = state_layout("state").target_rel
-_TARGET_NORMAL = state_layout("state").target_normal
-_EE = state_layout("state").ee_pos
+_SLOTS = mission_layout("state")  # the state observation: the one-flower state, then the flowers' slots
+_TASK = _SLOTS.task
 
 
 class MissionPhase(str, enum.Enum):
@@ -59,46 +50,6 @@ class MissionPhase(str, enum.Enum):
 
     def __str__(self) -> str:
         return self.value
-
-
-@dataclasses.dataclass(frozen=True)
-class MissionSettings:
-    """Figures of the mission layer (SI units)."""
-
-    cruise_speed: float = 1.0  # m/s along routes
-    scan_speed: float = 0.8  # m/s along a patrol sweep (rgbd)
-    cruise_altitude: float = 2.3  # m, layout="random": above every flower head (1.9 m at most)
-    scan_altitude: float = 1.5  # m, UAV height on patrol: the arm camera (0.29 m lower) sees both tiers
-    flower_timeout: float = 25.0  # s on one flower before moving on (it is retried later)
-    # m, a sighting this close to a known flower is that flower (farm flowers stand >= 0.6 m
-    # apart; an oblique view of two overlapping heads can yield a ghost in between).
-    merge_distance: float = 0.4
-    min_hits: int = 8  # sightings before a flower enters the map
-    min_confidence: float = 0.5  # track confidence before a flower enters the map
-    # rad/s: the heading reference turns at most this fast (MPPI's heading cost is flat near a
-    # half turn, so a 180 deg step in the goal heading turned the UAV only slowly)
-    yaw_rate: float = 1.0
-    # rad: a route ends (and the flower is handed over) only with the heading this close
-    yaw_tol: float = math.radians(10.0)
-    # A flower faces an aisle (farm: +-25 deg about +-y) or the room (random: level):
-    # a sighting whose normal is further off than this is a ghost.
-    max_normal_error: float = math.radians(45.0)  # rad
-    # m, farm: a flower stands at a documented slot (skygrip_env.farm_layout.slot_error).
-    max_slot_error: float = 0.12
-
-    def __post_init__(self) -> None:
-        check_range("cruise_speed", self.cruise_speed, 0.05, 3.0)
-        check_range("scan_speed", self.scan_speed, 0.05, 3.0)
-        check_range("cruise_altitude", self.cruise_altitude, 0.5, 2.8)
-        check_range("scan_altitude", self.scan_altitude, 0.5, 2.8)
-        check_range("flower_timeout", self.flower_timeout, 1.0, 600.0)
-        check_range("merge_distance", self.merge_distance, 0.01, 2.0)
-        check_int("min_hits", self.min_hits, 1, 1000)
-        check_range("yaw_rate", self.yaw_rate, 0.05, 5.0)
-        check_range("yaw_tol", self.yaw_tol, 0.001, math.pi)
-        check_range("min_confidence", self.min_confidence, 0.0, 1.0)
-        check_range("max_normal_error", self.max_normal_error, 0.0, math.pi)
-        check_range("max_slot_error", self.max_slot_error, 0.0, 10.0)
 
 
 @dataclasses.dataclass
@@ -113,7 +64,7 @@ class KnownFlower:
     track_id: int | None = None
 
 
-class MissionExpert:
+class MissionExpert(SB3Predict):
     """Classical expert for SkyGrip-Pollinate-v0 (``obs_mode`` "state" or "rgbd", rates actions).
 
     Args:
@@ -141,12 +92,8 @@ class MissionExpert:
         self.expert = ExpertAgent(settings or settings_for_env("SkyGrip-Approach-v0"), obs_mode, "rates",
                                   control_dt, image_size)
         self._layout = state_layout(obs_mode)
-        self._perception = None
-        if obs_mode == "rgbd":
-            from skygrip_agents.perception import Perception
-
-            self._perception = Perception(detector=self.expert.settings.perception, image_size=image_size,
-                                          lock_target=False)
+        self._perception = Perception(detector=self.expert.settings.perception, image_size=image_size,
+                                      lock_target=False) if obs_mode == "rgbd" else None
         self.reset()
 
     @classmethod
@@ -174,7 +121,7 @@ class MissionExpert:
         self._hold_point: np.ndarray | None = None
         self._yaw_ref: float | None = None  # rad, the rate-limited heading reference
         self._yaw = 0.0
-        self._patrol = _patrol(self.mission.scan_altitude) if self.obs_mode == "rgbd" else []
+        self._patrol = patrol_legs(self.mission.scan_altitude) if self.obs_mode == "rgbd" else []
         self.log: list[tuple[float, str, int | None]] = []  # (t, phase, flower index)
 
     @property
@@ -187,17 +134,6 @@ class MissionExpert:
     @property
     def done_count(self) -> int:
         return sum(f.done for f in self.flowers)
-
-    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
-        """stable-baselines3-compatible (one observation, or a batch of one)."""
-        if episode_start is not None and bool(np.any(episode_start)):
-            self.reset()
-        first = observation["state"] if isinstance(observation, dict) else observation
-        if np.ndim(first) == 2:
-            single = {k: np.asarray(v)[0] for k, v in observation.items()} \
-                if isinstance(observation, dict) else np.asarray(observation)[0]
-            return self.act(single)[None], state
-        return self.act(observation), state
 
     def act(self, obs) -> np.ndarray:
         state = np.asarray(obs["state"] if isinstance(obs, dict) else obs, dtype=float)
@@ -213,14 +149,15 @@ class MissionExpert:
     # ------------------------------------------------------------------ map
     def _update_map(self, obs, state: np.ndarray) -> None:
         if self.obs_mode == "state":
-            ee = state[_EE]
-            slots = state[_BASE:].reshape(-1, _SLOT)
-            valid = slots[:, 7] > 0.5
+            ee = state[_TASK.ee_pos]
+            slots = _SLOTS.slots(state)
+            valid = slots[:, _SLOTS.valid] > 0.5
             if not self.flowers:
-                self.flowers = [KnownFlower(ee + s[0:3], _unit(s[3:6])) for s in slots[valid]]
+                self.flowers = [KnownFlower(ee + s[_SLOTS.target_rel], _unit(s[_SLOTS.target_normal]))
+                                for s in slots[valid]]
             for flower, s in zip(self.flowers, slots[valid], strict=True):
-                flower.target = ee + s[0:3]
-                flower.done = flower.done or bool(s[6] > 0.5)
+                flower.target = ee + s[_SLOTS.target_rel]
+                flower.done = flower.done or bool(s[_SLOTS.done] > 0.5)
             return
         self._perception.update(obs, self._t)
         # The target stands `standoff` in front of the seen flower, taken `camera_margin` nearer
@@ -299,9 +236,9 @@ class MissionExpert:
     def _one_flower_obs(self, obs, state: np.ndarray, flower: KnownFlower):
         if self.obs_mode == "rgbd":
             return obs
-        one = state[:_BASE].copy()
-        one[_TARGET_REL] = flower.target - state[_EE]
-        one[_TARGET_NORMAL] = flower.normal
+        one = state[:_SLOTS.slots_start].copy()
+        one[_TASK.target_rel] = flower.target - state[_TASK.ee_pos]
+        one[_TASK.target_normal] = flower.normal
         return one
 
     def _target(self, flower: KnownFlower) -> Target:
@@ -394,24 +331,6 @@ class MissionExpert:
         """Remember how far the current sweep got (x, m) so that it resumes there."""
         if self.phase is MissionPhase.SCAN and self._sweeping:
             self._swept = float(p[0])
-
-
-def _patrol(altitude: float) -> list[tuple[np.ndarray, np.ndarray, float]]:
-    """The rgbd patrol of the farm: each bench side swept from the aisle facing it.
-
-    Legs (start, end (world, m), heading (rad) to face). Sweeps run from one end of
-    the benches to the other, standing off the far side of the aisle so that the
-    camera's +-29 deg vertical view spans both tiers; the order keeps the moves
-    between legs short (from the home pad at the west end).
-    """
-    x0, x1 = -farm.BENCH_HALF_LENGTH - 0.3, farm.BENCH_HALF_LENGTH + 0.3
-    legs = [
-        (0.45, -math.pi / 2, x0, x1),   # central aisle, facing bench 0's inner side (-y)
-        (-0.45, math.pi / 2, x1, x0),   # central aisle, facing bench 1's inner side (+y)
-        (-2.25, math.pi / 2, x0, x1),   # south outer aisle, facing bench 0's outer side (+y)
-        (2.25, -math.pi / 2, x1, x0),   # north outer aisle, facing bench 1's outer side (-y)
-    ]
-    return [(np.array([a, y, altitude]), np.array([b, y, altitude]), yaw) for y, yaw, a, b in legs]
 
 
 def _unit(v) -> np.ndarray:

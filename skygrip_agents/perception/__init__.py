@@ -8,7 +8,9 @@ the arm's forward kinematics to the world, facing normal from a plane fit) ->
 :mod:`~skygrip_agents.perception.fusion` (a :class:`TargetTracker` of per-flower Kalman
 filters with outlier gating).
 
-World frame z up, SI units; image pixels ``(u, v)`` from the top-left.
+World frame z up, SI units; image pixels ``(u, v)`` from the top-left. The learned
+detector (:mod:`~skygrip_agents.perception.learned`, torch) loads on first use: its names
+here (``LearnedDetector``, ``CenterNet``, ...) are imported when first asked for.
 
 Example::
 
@@ -19,6 +21,8 @@ Example::
 """
 
 from __future__ import annotations
+
+import importlib
 
 from skygrip_agents.perception.classical import ClassicalDetector, ClassicalDetectorSettings
 from skygrip_agents.perception.detection import (
@@ -40,7 +44,22 @@ from skygrip_agents.perception.localization import (
 )
 from skygrip_agents.perception.pipeline import Perception
 
+# Loaded on first use (torch): the classical pipeline never pays for it.
+_LAZY = {name: "skygrip_agents.perception.learned" for name in (
+    "CenterNet", "INPUT_SIZE", "LearnedDetector", "NUM_OUTPUTS", "PACKAGED_WEIGHTS", "STRIDE", "decode",
+    "fold_batch_norm")}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'skygrip_agents.perception' has no attribute {name!r}")
+
+
 __all__ = [
+    *_LAZY,
     "DETECTOR_KINDS",
     "ClassicalDetector",
     "ClassicalDetectorSettings",

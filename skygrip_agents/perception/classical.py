@@ -28,75 +28,45 @@ import math
 import cv2
 import numpy as np
 
+from skygrip_agents.common.settings import Check, Settings, integer, integer_pair, real, setting
+from skygrip_agents.common.validation import above, check_real
 from skygrip_agents.perception.detection import Detection, Detector
-from skygrip_agents.validation import above, check_real
-from skygrip_env import ConfigError, check_int, check_range
+from skygrip_env import ConfigError
+
+
+def _check_ring_scales(name: str, scales) -> None:
+    if not isinstance(scales, tuple) or not scales:
+        raise ConfigError(f"{name}={scales!r} is not allowed; give a non-empty tuple of disc radii")
+    for i, scale in enumerate(scales):
+        check_real(f"{name}[{i}]", scale, above(1.0), 2.4)
+
+
+_BYTE = integer(0, 255)
+_FRACTION = real(0.0, 1.0)
 
 
 @dataclasses.dataclass(frozen=True)
-class ClassicalDetectorSettings:
-    """Thresholds of :class:`ClassicalDetector` (colours measured on the SkyGrip renders).
+class ClassicalDetectorSettings(Settings):
+    """Thresholds of :class:`ClassicalDetector` (colours measured on the SkyGrip renders)."""
 
-    Attributes:
-        petal_hue: (low, high) hue of petal pixels, OpenCV units 0-180.
-        petal_min_saturation, petal_min_value: lower bounds of petal pixels, 0-255.
-        disc_hue: (low, high) hue of seed-disc pixels, 0-180.
-        disc_min_saturation: lower bound of disc pixels, 0-255.
-        disc_value: (low, high) value (brightness) of disc pixels, 0-255.
-        min_disc_area: smallest candidate disc, px.
-        max_disc_area_fraction: largest candidate disc, fraction of the image.
-        min_axis_ratio: smallest minor/major axis ratio (rejects slivers, edge-on views).
-        ring_scales: radii of the petal rings, in disc radii (petals span ~0.95-2.4).
-        ring_margin: px added to each ring radius (keeps tiny rings off the disc's own edge).
-        ring_samples: directions sampled on each ring.
-        min_ring_coverage: fraction of in-image directions that must see petals.
-        min_ring_in_image: fraction of ring directions that must fall inside the image.
-        min_score: detections below this score are dropped.
-    """
-
-    petal_hue: tuple[int, int] = (17, 40)
-    petal_min_saturation: int = 100
-    petal_min_value: int = 95
-    disc_hue: tuple[int, int] = (3, 19)
-    disc_min_saturation: int = 110
-    disc_value: tuple[int, int] = (15, 150)
-    min_disc_area: int = 2
-    max_disc_area_fraction: float = 0.5
-    min_axis_ratio: float = 0.15
-    ring_scales: tuple[float, ...] = (1.35, 1.75)
-    ring_margin: float = 0.75
-    ring_samples: int = 32
-    min_ring_coverage: float = 0.65
-    min_ring_in_image: float = 0.4
-    min_score: float = 0.5
-
-    def __post_init__(self) -> None:
-        for name in ("petal_hue", "disc_hue"):
-            _check_int_pair(name, getattr(self, name), 0, 180)
-        _check_int_pair("disc_value", self.disc_value, 0, 255)
-        for name in ("petal_min_saturation", "petal_min_value", "disc_min_saturation"):
-            check_int(name, getattr(self, name), 0, 255)
-        check_int("min_disc_area", self.min_disc_area, 1, 10**6)
-        check_int("ring_samples", self.ring_samples, 8, 360)
-        check_range("max_disc_area_fraction", self.max_disc_area_fraction, 1e-4, 1.0)
-        check_range("min_axis_ratio", self.min_axis_ratio, 0.0, 1.0)
-        check_range("ring_margin", self.ring_margin, 0.0, 5.0)
-        for name in ("min_ring_coverage", "min_ring_in_image", "min_score"):
-            check_range(name, getattr(self, name), 0.0, 1.0)
-        scales = self.ring_scales
-        if not isinstance(scales, tuple) or not scales:
-            raise ConfigError(f"ring_scales={scales!r} is not allowed; give a non-empty tuple of disc radii")
-        for i, scale in enumerate(scales):
-            # Past the disc's edge (> 1) and inside the petals (<= 2.4 disc radii).
-            check_real(f"ring_scales[{i}]", scale, above(1.0), 2.4)
-
-
-def _check_int_pair(name: str, value: object, low: int, high: int) -> None:
-    """``value`` is a (low, high) tuple of integers with ``low <= value[0] <= value[1] <= high``."""
-    if not (isinstance(value, tuple) and len(value) == 2):
-        raise ConfigError(f"{name}={value!r} is not allowed; give (low, high) integers in [{low}, {high}]")
-    check_int(f"{name}[0]", value[0], low, high)
-    check_int(f"{name}[1]", value[1], value[0], high)
+    petal_hue: tuple[int, int] = setting((17, 40), integer_pair(0, 180), "hue of petal pixels, OpenCV 0-180")
+    petal_min_saturation: int = setting(100, _BYTE, "lower bound of petal pixels' saturation")
+    petal_min_value: int = setting(95, _BYTE, "lower bound of petal pixels' value")
+    disc_hue: tuple[int, int] = setting((3, 19), integer_pair(0, 180), "hue of seed-disc pixels, 0-180")
+    disc_min_saturation: int = setting(110, _BYTE, "lower bound of disc pixels' saturation")
+    disc_value: tuple[int, int] = setting((15, 150), integer_pair(0, 255), "value (brightness) of disc pixels")
+    min_disc_area: int = setting(2, integer(1, 10**6), "px, the smallest candidate disc")
+    max_disc_area_fraction: float = setting(0.5, real(1e-4, 1.0), "the largest candidate disc, share of the image")
+    min_axis_ratio: float = setting(0.15, _FRACTION, "smallest minor/major axis ratio (rejects slivers, "
+                                                     "edge-on views)")
+    ring_scales: tuple[float, ...] = setting((1.35, 1.75), Check("a tuple of numbers in (1, 2.4]",
+                                                                 _check_ring_scales),
+                                             "radii of the petal rings, disc radii (petals span ~0.95-2.4)")
+    ring_margin: float = setting(0.75, real(0.0, 5.0), "px added to each ring radius (off the disc's own edge)")
+    ring_samples: int = setting(32, integer(8, 360), "directions sampled on each ring")
+    min_ring_coverage: float = setting(0.65, _FRACTION, "share of in-image directions that must see petals")
+    min_ring_in_image: float = setting(0.4, _FRACTION, "share of ring directions that must fall in the image")
+    min_score: float = setting(0.5, _FRACTION, "detections below this score are dropped")
 
 
 class ClassicalDetector(Detector):

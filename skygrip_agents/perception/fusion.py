@@ -31,63 +31,35 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from skygrip_agents.common.settings import Settings, choice, flag, integer, real, setting
 from skygrip_agents.perception.localization import FlowerObservation
-from skygrip_env import ConfigError, check_bool, check_choice, check_int, check_range
+from skygrip_env import ConfigError
 
 SELECTIONS = ("confidence", "nearest")
 
 
 @dataclasses.dataclass(frozen=True)
-class TrackerSettings:
-    """Settings of :class:`TargetTracker` (lengths m, times s).
+class TrackerSettings(Settings):
+    """Settings of :class:`TargetTracker` (lengths m, times s); the confidence terms
+    ``hits_scale``, ``recency_time`` and ``sigma_ref`` are those of the module docstring."""
 
-    Attributes:
-        noise_floor, noise_range_coeff: measurement std ``a + b * range^2`` (m, 1/m).
-        process_noise: covariance growth per second, m^2/s.
-        association_distance: largest observation-track distance for one flower, m.
-        gate_chi2: Mahalanobis gate on the innovation (3 dof; 16.3 = 99.9 %).
-        max_rejections: consecutive rejections that re-initialise a track.
-        min_hits: hits before a track can be selected by :meth:`TargetTracker.best`.
-        tentative_max_age: a track with fewer than ``min_hits`` hits is dropped after this.
-        max_age: any track unseen for this long is dropped (``math.inf`` keeps them).
-        merge_distance: tracks closer than this are merged.
-        hits_scale, recency_time, sigma_ref: the confidence terms (see the module docstring).
-        use_horizontal_normal: fuse the horizontal-projected normals (flowers face horizontally).
-        selection: ``"confidence"`` (most confident track) or ``"nearest"`` (to a reference point).
-    """
-
-    noise_floor: float = 0.004
-    noise_range_coeff: float = 0.004
-    process_noise: float = 1e-5
-    association_distance: float = 0.3
-    gate_chi2: float = 16.3
-    max_rejections: int = 5
-    min_hits: int = 2
-    tentative_max_age: float = 0.5
-    max_age: float = 30.0
-    merge_distance: float = 0.08
-    hits_scale: float = 3.0
-    recency_time: float = 2.0
-    sigma_ref: float = 0.02
-    use_horizontal_normal: bool = True
-    selection: str = "confidence"
-
-    def __post_init__(self) -> None:
-        check_range("noise_floor", self.noise_floor, 1e-5, 1.0)
-        check_range("noise_range_coeff", self.noise_range_coeff, 0.0, 1.0)
-        check_range("process_noise", self.process_noise, 0.0, 1.0)
-        check_range("association_distance", self.association_distance, 1e-3, 10.0)
-        check_range("gate_chi2", self.gate_chi2, 0.1, 1e6)
-        check_range("tentative_max_age", self.tentative_max_age, 0.0, 1e6)
-        check_range("max_age", self.max_age, 0.0, math.inf)
-        check_range("merge_distance", self.merge_distance, 0.0, 10.0)
-        check_range("hits_scale", self.hits_scale, 1e-3, 1e6)
-        check_range("recency_time", self.recency_time, 1e-3, 1e6)
-        check_range("sigma_ref", self.sigma_ref, 1e-5, 10.0)
-        for name in ("max_rejections", "min_hits"):
-            check_int(name, getattr(self, name), 1, 10**6)
-        check_bool("use_horizontal_normal", self.use_horizontal_normal)
-        check_choice("selection", self.selection, SELECTIONS)
+    noise_floor: float = setting(0.004, real(1e-5, 1.0), "m, measurement std a in a + b range^2")
+    noise_range_coeff: float = setting(0.004, real(0.0, 1.0), "1/m, measurement std b in a + b range^2")
+    process_noise: float = setting(1e-5, real(0.0, 1.0), "m^2/s, covariance growth")
+    association_distance: float = setting(0.3, real(1e-3, 10.0), "m, largest observation-track distance")
+    gate_chi2: float = setting(16.3, real(0.1, 1e6), "Mahalanobis gate on the innovation (3 dof; 16.3 = 99.9%)")
+    max_rejections: int = setting(5, integer(1, 10**6), "consecutive rejections that re-initialise a track")
+    min_hits: int = setting(2, integer(1, 10**6), "hits before a track can be selected")
+    tentative_max_age: float = setting(0.5, real(0.0, 1e6), "s, a track short of min_hits is dropped after this")
+    max_age: float = setting(30.0, real(0.0, math.inf), "s, a track unseen this long is dropped (inf: kept)")
+    merge_distance: float = setting(0.08, real(0.0, 10.0), "m, tracks closer than this merge")
+    hits_scale: float = setting(3.0, real(1e-3, 1e6), "confidence: hits scale")
+    recency_time: float = setting(2.0, real(1e-3, 1e6), "s, confidence: recency time")
+    sigma_ref: float = setting(0.02, real(1e-5, 10.0), "m, confidence: reference std")
+    use_horizontal_normal: bool = setting(True, flag(), "fuse the horizontal-projected normals (flowers face "
+                                                        "horizontally)")
+    selection: str = setting("confidence", choice(SELECTIONS), "'confidence' (most confident track) or "
+                                                               "'nearest' (to a reference point)")
 
 
 @dataclasses.dataclass(frozen=True)

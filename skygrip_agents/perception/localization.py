@@ -29,9 +29,10 @@ import math
 
 import numpy as np
 
+from skygrip_agents.common.settings import Check, Settings, flag, integer, real, setting
+from skygrip_agents.common.validation import check_real
 from skygrip_agents.perception.detection import Detection
-from skygrip_agents.validation import check_real
-from skygrip_env import ConfigError, check_bool, check_int, check_range, quat_to_mat, scene, state_layout
+from skygrip_env import ConfigError, quat_to_mat, scene, state_layout
 from skygrip_env import robot_spec as spec
 
 # The pose fields lead the state vector in every obs mode: the rgbd layout reads any of them.
@@ -68,53 +69,36 @@ class FlowerObservation:
     detection: Detection
 
 
+def _check_offset(name: str, offset) -> None:
+    if not (isinstance(offset, tuple) and len(offset) == 2):
+        raise ConfigError(f"{name}={offset!r} is not allowed; give (du, dv) in [0, 1] px")
+    for i, x in enumerate(offset):
+        check_real(f"{name}[{i}]", x, 0.0, 1.0)
+
+
 @dataclasses.dataclass(frozen=True)
-class LocalizerSettings:
+class LocalizerSettings(Settings):
     """How :func:`localize` reads the depth image.
 
-    Attributes:
-        disc_shrink: depth is read inside the disc ellipse scaled by this (keeps off its edge).
-        mad_k: depth samples further than ``mad_k`` robust std from the median are dropped.
-        min_mad: floor of that robust std, m.
-        head_scale: the normal is fitted to pixels inside the disc ellipse scaled by this
-            (the petals reach ~2.4 disc radii).
-        min_plane_points: fewest depth points for a plane fit.
-        area_weighted: refine the disc centre as the area-weighted centroid of its pixels cut
-            with the fitted plane (removes the perspective bias of slanted, close discs).
-        face_tolerance: smallest depth tolerance (m) for a pixel to count as on the disc face.
-        refine_min_radius: face pixels are picked by depth for discs at least this large
-            (px); below, pixel quantisation outweighs the side-wall bias it removes, and
-            every pixel of the disc ellipse is used.
-        depth_sample_offset: where inside its pixel, (du, dv) px from the top-left corner, a
-            depth pixel samples the scene: the centre, (0.5, 0.5), for the env's arm camera
-            (rendered without multisampling). Depth read from a 4x multisampled buffer keeps
-            one sample per pixel: (0.375, 0.875) was measured so with Mesa (EGL on the CPU).
+    ``depth_sample_offset``: the env's arm camera renders without multisampling, so a depth
+    pixel samples its centre; depth read from a 4x multisampled buffer keeps one sample per
+    pixel, measured at (0.375, 0.875) with Mesa (EGL on the CPU).
     """
 
-    disc_shrink: float = 0.8
-    mad_k: float = 3.0
-    min_mad: float = 0.002
-    head_scale: float = 2.2
-    min_plane_points: int = 12
-    area_weighted: bool = True
-    face_tolerance: float = 0.0015
-    refine_min_radius: float = 8.0
-    depth_sample_offset: tuple[float, float] = (0.5, 0.5)
-
-    def __post_init__(self) -> None:
-        check_range("disc_shrink", self.disc_shrink, 0.1, 1.0)
-        check_range("mad_k", self.mad_k, 1.0, 10.0)
-        check_range("min_mad", self.min_mad, 0.0, 0.1)
-        check_range("head_scale", self.head_scale, 1.0, 3.0)
-        check_range("face_tolerance", self.face_tolerance, 0.0, 0.1)
-        check_range("refine_min_radius", self.refine_min_radius, 0.0, 1e4)
-        offset = self.depth_sample_offset
-        if not (isinstance(offset, tuple) and len(offset) == 2):
-            raise ConfigError(f"depth_sample_offset={offset!r} is not allowed; give (du, dv) in [0, 1] px")
-        for i, x in enumerate(offset):
-            check_real(f"depth_sample_offset[{i}]", x, 0.0, 1.0)
-        check_int("min_plane_points", self.min_plane_points, 3, 10000)
-        check_bool("area_weighted", self.area_weighted)
+    disc_shrink: float = setting(0.8, real(0.1, 1.0), "depth is read inside the disc ellipse scaled by this")
+    mad_k: float = setting(3.0, real(1.0, 10.0), "depth samples beyond mad_k robust std from the median drop")
+    min_mad: float = setting(0.002, real(0.0, 0.1), "m, floor of that robust std")
+    head_scale: float = setting(2.2, real(1.0, 3.0), "the normal's plane fits pixels in the disc ellipse scaled "
+                                                     "by this (petals reach ~2.4)")
+    min_plane_points: int = setting(12, integer(3, 10000), "fewest depth points for a plane fit")
+    area_weighted: bool = setting(True, flag(), "refine the disc centre as the area-weighted centroid of its "
+                                                "pixels cut with the plane")
+    face_tolerance: float = setting(0.0015, real(0.0, 0.1), "m, smallest depth tolerance of a disc-face pixel")
+    refine_min_radius: float = setting(8.0, real(0.0, 1e4), "px, discs this large pick face pixels by depth; "
+                                                            "smaller ones use the whole ellipse")
+    depth_sample_offset: tuple[float, float] = setting((0.5, 0.5), Check("(du, dv) in [0, 1] px",
+                                                                         _check_offset),
+                                                       "px from a pixel's top-left corner, where depth samples")
 
 
 def camera_pose_in_world(state: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

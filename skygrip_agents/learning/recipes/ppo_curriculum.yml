@@ -1,9 +1,6 @@
-# PPO on Approach with a start-spread curriculum (skygrip_agents.callbacks.StartSpreadCurriculum):
-# the recipe of ppo.yml's SkyGrip-Approach-v0 section, plus `curriculum`. The training envs start at
-# start_spread=0.2 (0.5-1.1 m from the flower, headings and yaw narrowed) and widen by 0.2 each time
-# 60% of 40 training episodes begun at the current spread succeed, up to 1 (the task's 1-4 m); the
-# evaluation during training and every reported figure use the full task.
-# python train.py --algo ppo --env SkyGrip-Approach-v0 --hyperparams hyperparams/ppo_curriculum.yml
+# PPO on Approach with a start-spread curriculum (skygrip_agents.learning.StartSpreadCurriculum): ppo.yml's
+# SkyGrip-Approach-v0 section plus `curriculum`; evaluation always scores the full task.
+# skygrip-train --algo ppo --env SkyGrip-Approach-v0 --recipe ppo_curriculum
 default:
   policy: MlpPolicy
   n_envs: 8
@@ -24,4 +21,5 @@ SkyGrip-Approach-v0:
   obs_frame: heading
   fine_features: true
   env_kwargs: {terminate_on_success: false, facing_reward: 1.0, approach_reward: 1.0, closing_reward: 20.0}
+  # start at 0.5-1.1 m; widen by 0.2 each time 60% of 40 episodes at the current spread succeed
   curriculum: {start: 0.2, step: 0.2, success: 0.6, episodes: 40}

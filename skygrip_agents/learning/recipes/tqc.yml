@@ -20,7 +20,7 @@ SkyGrip-Hover-v0:
 SkyGrip-Align-v0:
   total_timesteps: 300000
   obs_frame: heading
-  # As SAC's Align recipe: four envs, one gradient step per four transitions.
+  # as SAC's Align recipe: four envs, one gradient step per four transitions
   n_envs: 4
   train_freq: 1
   gradient_steps: 1

@@ -1,4 +1,4 @@
-# TQC + HER on goal observations (train.py --algo tqc --hyperparams hyperparams/tqc_her.yml).
+# TQC + HER on goal observations (skygrip-train --algo tqc --recipe tqc_her).
 default:
   policy: MultiInputPolicy
   her: true
@@ -17,11 +17,10 @@ default:
   env_kwargs: {obs_mode: goal}
 SkyGrip-Hover-v0:
   total_timesteps: 100000
-  # Four envs, one gradient step per four transitions (as the off-policy Align recipes): with
-  # one env and a gradient step per transition a first run ran at 15 env steps/s here.
+  # four envs, one gradient step per four transitions (as the off-policy Align recipes)
   n_envs: 4
   train_freq: 1
   gradient_steps: 1
   learning_starts: 10000
-  # Whole episodes (as the other Hover recipes); the dense reward, recomputed by HER from the goals.
+  # whole episodes (as the other Hover recipes); HER recomputes the dense reward from the goals
   env_kwargs: {obs_mode: goal, terminate_on_success: false}

@@ -1,0 +1,65 @@
+"""The training recipes: hyperparameters in YAML keyed by env id (rl-baselines3-zoo style), packaged.
+
+``recipes/<algo>.yml`` (inside the package, read with :mod:`importlib.resources`, so an
+installed SkyGrip finds them) maps ``default`` and env ids to stable-baselines3 arguments
+and the run's own keys (:data:`RUN_KEYS`: ``n_envs``, ``total_timesteps``, ``normalize``,
+``env_kwargs``, ``obs_frame``, ``fine_features``, ``select_checkpoint``, ``curriculum``, ...);
+:func:`load_hyperparams` merges ``default``, then the id's section.
+"""
+
+from __future__ import annotations
+
+import ast
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from skygrip_env import ConfigError
+
+__all__ = ["RECIPES", "RUN_KEYS", "load_hyperparams", "parse_policy_kwargs", "recipe_path"]
+
+#: The packaged recipes folder (a Traversable: a folder on disk, or inside a zip).
+RECIPES = resources.files("skygrip_agents.learning") / "recipes"
+#: The keys of a recipe that configure the run, not the stable-baselines3 model.
+RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
+            "obs_frame", "fine_features", "select_checkpoint", "curriculum")
+
+
+def recipe_path(algo: str) -> Any:
+    """The packaged recipe of ``algo`` (``recipes/<algo>.yml``)."""
+    return RECIPES / f"{algo}.yml"
+
+
+def load_hyperparams(algo: str, env_id: str, path: Path | str | Any | None = None) -> dict[str, Any]:
+    """Merged hyperparameters: ``default`` then the env id's section of the YAML file ``path`` (a path,
+    or a packaged resource; default: the packaged recipe of ``algo``)."""
+    import yaml  # the train extra
+
+    source = recipe_path(algo) if path is None else Path(path) if isinstance(path, str) else path
+    try:
+        table = yaml.safe_load(source.read_text()) or {}
+    except OSError as exc:
+        raise ConfigError(f"hyperparameters {source}: {exc.strerror or exc} (pass hyperparams=PATH, "
+                          f"train.py --hyperparams PATH)") from exc
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"hyperparameters {source} are not valid YAML: {exc}") from exc
+    if not isinstance(table, dict):
+        raise ConfigError(f"hyperparameters {source}: expected a mapping of sections, "
+                          f"got {type(table).__name__}")
+    params = dict(table.get("default", {}))
+    params.update(table.get(env_id, {}))
+    return params
+
+
+def parse_policy_kwargs(text: str) -> dict:
+    """Parse ``dict(...)`` / ``{...}`` policy kwargs without eval()."""
+    tree = ast.parse(text, mode="eval").body
+    if isinstance(tree, ast.Call) and getattr(tree.func, "id", None) == "dict":
+        return {kw.arg: _literal(kw.value) for kw in tree.keywords}
+    return ast.literal_eval(text)
+
+
+def _literal(node):
+    if isinstance(node, ast.Call) and getattr(node.func, "id", None) == "dict":
+        return {kw.arg: _literal(kw.value) for kw in node.keywords}
+    return ast.literal_eval(node)
