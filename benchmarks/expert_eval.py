@@ -1,9 +1,9 @@
 """Expert agent on every SkyGrip env: success table (5 cm metric) and control-step time.
 
-    python benchmarks/expert_eval.py [--episodes 200] [--seed 100000] [--envs SkyGrip-Align-v0 ...]
+    python benchmarks/expert_eval.py [--episodes 200] [--seed 200000] [--envs SkyGrip-Align-v0 ...]
         [--env-kwargs obs_mode=rgbd] [--json benchmarks/results/expert_eval.json]
 
-Episodes use seeds seed..seed+N-1 (default: the report seeds from 100,000, which
+Episodes use seeds seed..seed+N-1 (default: the report seeds from 200,000, which
 nobody tunes on) with default env settings (wind on). Success is the episode
 outcome (``info["is_success"]`` at the last step). The control-step time is the
 wall time of ``ExpertAgent.act`` (FSM + MPPI + IK), one process pinned to one core.
@@ -28,7 +28,14 @@ import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
 from skygrip_agents import classical_expert, settings_for_env  # noqa: E402
-from skygrip_agents.common import ArgumentParser, exit_on_error, parse_env_kwargs, positive_int, write_json  # noqa: E402
+from skygrip_agents.common import (  # noqa: E402
+    REPORT_SEEDS,
+    ArgumentParser,
+    exit_on_error,
+    parse_env_kwargs,
+    positive_int,
+    write_json,
+)
 from skygrip_agents.evaluation import run_episode, summarize  # noqa: E402
 from skygrip_agents.perception import DETECTOR_KINDS  # noqa: E402
 
@@ -68,7 +75,7 @@ class _TimedAgent:
 
 
 def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feedback: bool = False,
-        perception: str = "classical", seed: int = 100_000, **overrides) -> dict:
+        perception: str = "classical", seed: int = REPORT_SEEDS, **overrides) -> dict:
     env = gym.make(env_id, **env_kwargs)
     u = env.unwrapped
     agent = _TimedAgent(build_expert(env, solve_every, feedback, perception, **overrides))
@@ -91,7 +98,7 @@ def run(env_id: str, episodes: int, env_kwargs: dict, solve_every: int = 1, feed
 def main() -> None:
     p = ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--episodes", type=positive_int, default=200)
-    p.add_argument("--seed", type=int, default=100_000, help="first seed (report seeds: 100000 up)")
+    p.add_argument("--seed", type=int, default=REPORT_SEEDS, help="first seed (report seeds: 200000 up)")
     p.add_argument("--envs", nargs="*", default=list(skygrip_env.ENV_IDS), choices=list(skygrip_env.ENV_IDS))
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     p.add_argument("--solve-every", type=int, default=1, help="MPPI solves every N agent steps")

@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# Every expert table of the README, on the report seeds (100,000 up), one core.
+# Every expert table of the README, on the report seeds (200,000 up), one core.
 #   bash benchmarks/expert_report.sh [PYTHON]     (about 25 min on one core here)
 # Each line writes benchmarks/results/<name>.json and prints its table.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PY=${1:-.venv/bin/python}
 R=benchmarks/results
-E="$PY benchmarks/expert_eval.py --seed 100000"
+E="$PY benchmarks/expert_eval.py --seed 200000"
 $E --episodes 200 --json $R/expert_state.json
 $E --episodes 100 --envs SkyGrip-Approach-v0 SkyGrip-Align-v0 --env-kwargs obs_mode=rgbd \
    --json $R/expert_rgbd_classical.json

@@ -1,6 +1,6 @@
 """The expert under faults and disturbances: success, contacts, crashes, clearance, per condition.
 
-    python benchmarks/faults.py [--episodes 100] [--seed 100000] [--workers N] [--only NAME ...]
+    python benchmarks/faults.py [--episodes 100] [--seed 200000] [--workers N] [--only NAME ...]
         [--json benchmarks/results/faults.json] [--plot benchmarks/results/faults.png]
 
 Each condition is the envs' default settings plus the fault named in its row (the
@@ -92,7 +92,7 @@ def plot(rows: list[dict], path: Path) -> None:
 def main() -> None:
     p = common.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--episodes", type=common.positive_int, default=100)
-    p.add_argument("--seed", type=int, default=100_000, help="first seed (report seeds: 100000 up)")
+    p.add_argument("--seed", type=int, default=common.REPORT_SEEDS, help="first seed (report seeds: 200000 up)")
     p.add_argument("--workers", type=common.positive_int, default=default_workers())
     p.add_argument("--only", nargs="*", help="run the conditions whose name contains one of these")
     p.add_argument("--json", type=Path, default=Path("benchmarks/results/faults.json"))

@@ -49,6 +49,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: F401, E402  (registers the SkyGrip-* ids)
+from skygrip_agents.common import REPORT_SEEDS  # noqa: E402
 from skygrip_agents.perception import DetectorUnavailableError, localize, make_detector, project  # noqa: E402
 from skygrip_env import (  # noqa: E402
     flower_normal,
@@ -376,7 +377,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--frames", type=int, default=500, help="frames to render (default 500)")
     parser.add_argument("--quick", action="store_true", help="100 frames, for a smoke run")
-    parser.add_argument("--seed", type=int, default=100_000, help="scene seeds from here (report seeds)")
+    parser.add_argument("--seed", type=int, default=REPORT_SEEDS, help="scene seeds from here (report seeds)")
     parser.add_argument("--size", default="160x120", help="image WIDTHxHEIGHT (default 160x120)")
     parser.add_argument("--detectors", default="classical,learned",
                         help="comma-separated kinds; unavailable ones are reported and skipped")

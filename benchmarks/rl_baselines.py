@@ -12,7 +12,7 @@ that algo, env and seed (and, with ``--timesteps``, that budget). Each run's
 ``selected/best_model.zip`` (a recipe's ``select_checkpoint``: the model picked on development
 seeds, ``skygrip_agents.selection``), else ``best_model.zip`` (its ``model.zip`` if no
 evaluation during training saved one)
-is scored on ``--episodes`` report seeds from 100000, which training never sees,
+is scored on ``--episodes`` report seeds from 200000, which training never sees,
 and so is the expert, both in the env's default settings: of the recipe's
 ``env_kwargs`` only the policy's interface (:data:`INTERFACE_KWARGS`: observation,
 action, rates, image size) carries over, not its training conditions
@@ -40,7 +40,7 @@ import yaml  # noqa: E402
 
 import skygrip_env  # noqa: E402
 from skygrip_agents import evaluate, learning  # noqa: E402
-from skygrip_agents.common import ArgumentParser, exit_on_error, positive_int, write_json  # noqa: E402
+from skygrip_agents.common import REPORT_SEEDS, ArgumentParser, exit_on_error, positive_int, write_json  # noqa: E402
 from skygrip_agents.evaluation import default_workers  # noqa: E402
 from skygrip_env import ConfigError  # noqa: E402
 
@@ -57,7 +57,7 @@ RECIPES: tuple[tuple[str, str], ...] = (
 CURRICULUM_SUFFIX = "_curriculum"
 #: The env arguments a policy depends on; evaluation keeps them from the training env_kwargs.
 INTERFACE_KWARGS = ("obs_mode", "action_mode", "control_rate", "physics_rate", "image_width", "image_height")
-REPORT_SEED = 100_000  # the first report seed: no training run or tuning uses 100000 up
+REPORT_SEED = REPORT_SEEDS  # the first report seed: no training run or tuning uses it or later ones
 SUMMARY_KEYS = ("success_rate", "success_ci95", "ee_error_final_median_m", "ee_error_final_p90_m",
                 "time_to_success_median_s", "flower_contact_rate", "crash_rate", "sim_seconds",
                 "wall_seconds")

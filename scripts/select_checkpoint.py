@@ -3,7 +3,7 @@
     python scripts/select_checkpoint.py RUN [--episodes 100] [--seed 7000] [--workers 2]
 
 Plays ``RUN/best_model.zip`` and every ``RUN/checkpoints/rl_model_*_steps.zip`` on the same
-development seeds (never the report seeds, 100,000 up) with the run's env at its default
+development seeds (never the report seeds, 200,000 up) with the run's env at its default
 settings, and copies the one with the highest success rate less flower-contact rate to
 ``RUN/selected/`` (``best_model.zip``, its ``vecnormalize.pkl``, the run's ``config.yml`` and
 ``args.yml``, and ``selection.json`` with every candidate's figures). Score it with

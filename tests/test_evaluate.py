@@ -184,3 +184,12 @@ def test_cli_usage_errors_are_one_line(tmp_path, args, message):
     lines = result.stderr.strip().splitlines()
     assert result.returncode == 2, result.stderr
     assert len(lines) == 1 and lines[0].startswith("evaluate.py: error: ") and message in lines[0], lines
+
+
+@pytest.mark.parametrize("flag", ["--plot", "--video", "--logs"])
+def test_outputs_for_single_episodes_refuse_the_report_seeds(tmp_path, flag):
+    """A report run writes its table only: nothing to replay a report-seed episode from."""
+    result = _cli("--env", "SkyGrip-Hover-v0", "--episodes", "2", "--seed", "199999", flag, str(tmp_path / "out"),
+                  "--workers", "1", cwd=tmp_path)
+    assert result.returncode == 1, result.stderr
+    assert "report seeds (200000 up)" in result.stderr and not (tmp_path / "out").exists()

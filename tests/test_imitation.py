@@ -73,7 +73,7 @@ def test_dagger_writes_a_run_that_evaluate_py_scores(tmp_path):
     with pytest.raises(ConfigError, match="obs_mode='state'"):
         train_dagger("SkyGrip-Align-v0", env_kwargs={"obs_mode": "rgbd"}, out=tmp_path)
     with pytest.raises(ConfigError, match="report seeds"):
-        train_dagger("SkyGrip-Align-v0", seed=99_000, out=tmp_path)
+        train_dagger("SkyGrip-Align-v0", seed=199_000, out=tmp_path)
 
 
 def test_bc_trains_from_a_minari_dataset(tmp_path, monkeypatch):

@@ -45,7 +45,7 @@ def test_every_candidate_is_scored_and_the_best_is_copied(run):
 
 def test_selection_refuses_the_report_seeds_and_a_run_without_models(run, tmp_path):
     with pytest.raises(ConfigError, match="development seeds"):
-        select_checkpoint(run, episodes=10, seed=99_995)
+        select_checkpoint(run, episodes=10, seed=199_995)
     with pytest.raises(ConfigError, match="no best_model.zip and no checkpoints"):
         select_checkpoint(tmp_path, episodes=2, env_id=ENV)
     with pytest.raises(ConfigError, match="no such folder"):
@@ -62,7 +62,7 @@ def test_cli_prints_the_candidates(run, capsys):
     out = capsys.readouterr().out
     assert f"{record['selected']}" in out and "<- selected" in out
     with pytest.raises(SystemExit, match="error: .*development seeds"):
-        module.main([str(run), "--episodes", "2", "--seed", "100000", "--no-progress"])
+        module.main([str(run), "--episodes", "2", "--seed", "200000", "--no-progress"])
 
 
 def _recipe(tmp_path, select) -> Path:
@@ -93,7 +93,7 @@ def test_a_recipe_with_select_checkpoint_selects_after_training(tmp_path):
 
 @pytest.mark.parametrize("select, message", [
     ({"episodes": 0}, "episodes=0 must be an integer >= 1"),
-    ({"seed": 99_990, "episodes": 20}, "below the report seeds"),
+    ({"seed": 199_990, "episodes": 20}, "below the report seeds"),
     ({"seeds": 3}, "must be true or a mapping"),
 ])
 def test_a_bad_select_checkpoint_fails_before_a_run_folder_is_made(tmp_path, select, message):

@@ -187,7 +187,7 @@ def test_student_arguments_are_checked(tmp_path):
     with pytest.raises(ConfigError, match="obs_mode='rgbd'"):
         train_student("SkyGrip-Align-v0", env_kwargs={"obs_mode": "state"}, out=tmp_path)
     with pytest.raises(ConfigError, match="report seeds"):
-        train_student("SkyGrip-Align-v0", seed=99_000, out=tmp_path)
+        train_student("SkyGrip-Align-v0", seed=199_000, out=tmp_path)
     with pytest.raises(ConfigError, match="unknown StudentTraining field.*'epochs'"):
         train_student("SkyGrip-Align-v0", epochs=3, out=tmp_path)
     with pytest.raises(ConfigError, match="near_weight=-1"):

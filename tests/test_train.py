@@ -169,7 +169,7 @@ def test_her_requires_goal_observations(tmp_path):
 
 def test_evaluation_seeds_stay_below_the_report_seeds(tmp_path):
     with pytest.raises(ConfigError, match="report seeds"):
-        train("ppo", ENV, seed=90_000, out=tmp_path)
+        train("ppo", ENV, seed=190_000, out=tmp_path)
     assert not list(tmp_path.iterdir())
 
 

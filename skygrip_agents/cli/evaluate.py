@@ -16,7 +16,9 @@ at its last step, as stable-baselines3 and rl-zoo read it: the end-effector
 stayed within ``success_threshold`` for the env's ``hold_time`` with no flower
 contact, and the episode did not fail afterwards. A truncated episode that ends
 inside the 5 cm ball before the hold completes is not a success. The JSON keys
-are the contract of DESIGN.md. The episodes are played by :mod:`skygrip_agents.evaluation`.
+are the contract of DESIGN.md. ``--plot``, ``--video`` and ``--logs`` (what one looks into
+single episodes with) refuse the report seeds (200,000 up): a report run writes its table only.
+The episodes are played by :mod:`skygrip_agents.evaluation`.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from pathlib import Path
 from typing import Any
 
 from skygrip_agents.common import arguments as cli
+from skygrip_agents.common.seeds import check_development_seeds
 from skygrip_agents.evaluation import default_workers, format_table
 from skygrip_agents.outputs import save_outputs
 from skygrip_agents.perception import DETECTOR_KINDS
@@ -44,9 +47,10 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--workers", type=cli.positive_int, default=default_workers(),
                    help="processes playing the episodes (default: the cores; 1: this process only)")
     p.add_argument("--json", type=Path, help="write the summary JSON here")
-    p.add_argument("--plot", type=Path, help="write trajectory / error plots to this folder")
-    p.add_argument("--video", type=Path, help="write a video of the first episode to this folder")
-    p.add_argument("--logs", type=Path, help="write per-episode logs (JSON) to this folder")
+    p.add_argument("--plot", type=Path, help="write trajectory / error plots to this folder (development seeds)")
+    p.add_argument("--video", type=Path, help="write a video of the first episode to this folder (development "
+                                              "seeds)")
+    p.add_argument("--logs", type=Path, help="write per-episode logs (JSON) to this folder (development seeds)")
     p.add_argument("--no-progress", action="store_true")
     return p
 
@@ -54,6 +58,10 @@ def build_parser() -> cli.ArgumentParser:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = build_parser().parse_args(argv)
     with cli.exit_on_error():
+        looks = [flag for flag, value in (("--plot", args.plot), ("--video", args.video), ("--logs", args.logs))
+                 if value is not None]
+        if looks:  # a report run writes its table's figures, nothing to replay an episode from
+            check_development_seeds(args.seed, args.episodes, " and ".join(looks))
         run = evaluate(args.env, args.agent, args.episodes, args.seed, cli.parse_env_kwargs(args.env_kwargs),
                        perception=args.perception, workers=args.workers, video=args.video is not None,
                        progress=not args.no_progress)
