@@ -75,6 +75,8 @@ _LAZY = {
     "CameraRig": "skygrip_env.ground_truth", "place_camera": "skygrip_env.ground_truth",
     "flower_pollination_point": "skygrip_env.ground_truth", "flower_normal": "skygrip_env.ground_truth",
     "Renderer": "skygrip_env.rendering",
+    "SkyGripVectorEnv": "skygrip_env.vector_env", "VectorHeadingFrame": "skygrip_env.vector_frames",
+    "VectorFineFeatures": "skygrip_env.vector_frames", "wrap_vector_observations": "skygrip_env.vector_frames",
 }
 
 
@@ -96,6 +98,8 @@ __all__ = [
     "ENV_IDS", "TASK_IDS", "MISSION_IDS", "register_envs", "supported_obs_modes", "SkyGripEnv", "HoverEnv",
     "ApproachEnv",
     "AlignEnv", "PollinateEnv",
+    # N envs of one id in one process (gym.make_vec's default for every id), and its wrappers
+    "SkyGripVectorEnv", "VectorHeadingFrame", "VectorFineFeatures", "wrap_vector_observations",
     "OBS_MODES", "ACTION_MODES", "HOVER_TARGET", "HOVER_NORMAL",
     # errors and the validators every part uses
     "SkyGripError", "ConfigError", "ActionError", "check_range", "check_choice", "check_int", "check_bool",

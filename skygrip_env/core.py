@@ -249,14 +249,27 @@ class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
         return obs, info
 
     def step(self, action):
+        a, applied = self._begin_step(action)
+        contact, crash = self._flight.step(applied, self._contacts)
+        mujoco.mj_kinematics(self.model, self.data)  # site and body poses of the final state
+        return self._finish_step(a, contact, crash)
+
+    def _begin_step(self, action) -> tuple[np.ndarray, np.ndarray]:
+        """The step before the physics: the checked action ``a`` and the one that reaches the vehicle
+        (``applied``: the command delay and rotor faults), the wind's drag force set."""
         if self._episode is None:
             raise gym.error.ResetNeeded("call reset() before step()")
         a = self._check_action(action)
-        m, d = self.model, self.data
         self._apply_wind()
         applied = a if self._faults is None else self._faults.command(a, self._time)
-        contact, crash = self._flight.step(applied, self._contacts)
-        mujoco.mj_kinematics(m, d)  # site and body poses of the final state
+        return a, applied
+
+    def _finish_step(self, a: np.ndarray, contact: bool, crash: bool):
+        """The step after the physics (its substeps and ``mj_kinematics``): time and gusts advance,
+        then termination, info, success, reward and observation; returns ``step``'s five values.
+        (The batched env, :mod:`skygrip_env.vector_env`, runs the physics of many envs at once
+        between the two halves.)"""
+        m, d = self.model, self.data
         self._time += self.control_dt
         self._steps += 1
         self._wind.advance(self.control_dt)

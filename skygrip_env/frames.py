@@ -137,11 +137,14 @@ class FineFeatures(gym.ObservationWrapper):
         if obs_mode != "state":
             raise ConfigError(f"fine_features needs obs_mode='state' (the target is in the state vector); "
                               f"got obs_mode={obs_mode!r}")
-        space = env.observation_space
+        self.observation_space = self.space_for(env.observation_space)
+
+    @staticmethod
+    def space_for(space: gym.spaces.Box) -> gym.spaces.Box:
+        """The observation space of a state space ``space`` with the fine features appended."""
         n = fine_features(space.low).size - space.shape[0]  # the appended entries, each in [-1, 1]
-        self.observation_space = gym.spaces.Box(
-            low=np.concatenate([space.low, -np.ones(n, np.float32)]),
-            high=np.concatenate([space.high, np.ones(n, np.float32)]), dtype=np.float32)
+        return gym.spaces.Box(low=np.concatenate([space.low, -np.ones(n, np.float32)]),
+                              high=np.concatenate([space.high, np.ones(n, np.float32)]), dtype=np.float32)
 
     def observation(self, observation):
         return fine_features(observation)

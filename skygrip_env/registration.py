@@ -10,7 +10,9 @@ highway-env do, so both of these work::
 
     env = gym.make("skygrip_env:SkyGrip-Align-v0")   # Gymnasium imports skygrip_env first
 
-and rl-zoo's ``--gym-packages skygrip_env`` imports it the same way.
+and rl-zoo's ``--gym-packages skygrip_env`` imports it the same way. Each id's
+``vector_entry_point`` is :class:`~skygrip_env.vector_env.SkyGripVectorEnv`, so
+``gym.make_vec(id, num_envs)`` batches the envs in one process.
 """
 
 from __future__ import annotations
@@ -43,4 +45,11 @@ def register_envs() -> None:
 
     for env_id, (entry_point, steps) in ENV_SPECS.items():
         if env_id not in gymnasium.registry:
-            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps)
+            gymnasium.register(id=env_id, entry_point=entry_point, max_episode_steps=steps,
+                               vector_entry_point=vector_entry_point(env_id))
+
+
+def vector_entry_point(env_id: str) -> str:
+    """The id's ``vector_entry_point``: :class:`~skygrip_env.vector_env.SkyGripVectorEnv` through a
+    factory named after the task (``skygrip_env.vector_env:approach`` for SkyGrip-Approach-v0)."""
+    return f"skygrip_env.vector_env:{env_id.split('-')[1].lower()}"

@@ -73,13 +73,19 @@ def goal_error(achieved_goal, desired_goal) -> np.ndarray:
     return np.linalg.norm(diff, axis=-1)
 
 
-def goal_terms(error: np.ndarray, approach: float = 0.0) -> dict[str, np.ndarray]:
+def _square(x):
+    return x ** 2
+
+
+def goal_terms(error: np.ndarray, approach: float = 0.0, square=_square) -> dict[str, np.ndarray]:
     """Distance and precision terms for end-effector error(s) ``error`` (m); ``approach`` is the
-    weight of ``reward_approach`` (the env's ``approach_reward``)."""
+    weight of ``reward_approach`` (the env's ``approach_reward``). ``square`` squares the scaled
+    errors (``x ** 2``: for the env's scalar errors that is C's ``pow(x, 2)``, which numpy's array
+    square can differ from in the last bit; the batched env passes the same ``pow``)."""
     return {
         "reward_distance": _W_DISTANCE * (1.0 - np.tanh(error / _DISTANCE_SCALE)),
-        "reward_precision": _W_PRECISION * np.exp(-((error / _PRECISION_SCALE) ** 2)),
-        "reward_fine": _W_FINE * np.exp(-((error / _FINE_SCALE) ** 2)),
+        "reward_precision": _W_PRECISION * np.exp(-square(error / _PRECISION_SCALE)),
+        "reward_fine": _W_FINE * np.exp(-square(error / _FINE_SCALE)),
         "reward_approach": approach * (1.0 - np.tanh(error / APPROACH_SCALE)),
     }
 

@@ -41,6 +41,7 @@ from skygrip_agents.learning import (
     ALGOS,
     RECIPES,
     TORCH_MODEL,
+    VEC_ENVS,
     DaggerSettings,
     FitSettings,
     policy_dir,
@@ -73,6 +74,9 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--resume", type=Path, metavar="RUN",
                    help="continue a run folder from its newest checkpoint (--timesteps extends it)")
     p.add_argument("--checkpoint-freq", type=cli.positive_int, help="env steps between checkpoints")
+    p.add_argument("--vec-env", default="batched", choices=VEC_ENVS,
+                   help="RL: batched (the envs in this process, SkyGripVectorEnv; default), subproc or dummy "
+                        "(stable-baselines3's SubprocVecEnv / DummyVecEnv)")
     p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
     p.add_argument("--dataset", help="bc: the Minari dataset id (scripts/collect_demos.py); dagger: start "
                                      "the aggregate from it instead of round 0's expert flights")
@@ -175,7 +179,7 @@ def main(argv: list[str] | None = None) -> Path:
                         hyperparams=_recipe(args), eval_freq=args.eval_freq,
                         eval_episodes=args.eval_episodes, out=args.out, record=vars(args),
                         resume=args.resume, progress=not args.no_progress,
-                        checkpoint_freq=args.checkpoint_freq)
+                        checkpoint_freq=args.checkpoint_freq, vec_env=args.vec_env)
     timing = (run / "timing.yml").read_text().replace("\n", ", ").strip(", ")
     print(f"wrote {run} ({timing})")
     return run

@@ -7,7 +7,8 @@ student), Minari demonstrations, checkpoint selection and the shipped policies.
 * networks: :mod:`~skygrip_agents.learning.networks` (torch, loaded on first use);
 * stable-baselines3: :mod:`~skygrip_agents.learning.sb3` (a saved model as an agent),
   :mod:`~skygrip_agents.learning.recipes` (the packaged hyperparameters),
-  :mod:`~skygrip_agents.learning.training` (``train``), :mod:`~skygrip_agents.learning.callbacks`,
+  :mod:`~skygrip_agents.learning.training` (``train``), :mod:`~skygrip_agents.learning.vector`
+  (SB3 on the batched vector env), :mod:`~skygrip_agents.learning.callbacks`,
   :mod:`~skygrip_agents.learning.selection` (the model picked on development seeds);
 * imitation: :mod:`~skygrip_agents.learning.imitation` (the MLP's fit, its agent),
   :mod:`~skygrip_agents.learning.cloning` (BC, DAgger), :mod:`~skygrip_agents.learning.student`,
@@ -17,7 +18,7 @@ student), Minari demonstrations, checkpoint selection and the shipped policies.
   ``POLICIES`` is the folder every function reads at call time).
 
 torch, stable-baselines3 and Minari are optional (the ``train`` and ``data`` extras). The
-modules that subclass stable-baselines3's classes (``training``, ``callbacks``) load on first
+modules that subclass stable-baselines3's classes (``training``, ``callbacks``, ``vector``) load on first
 use of their names here; the others import the heavy packages inside the functions that need them.
 """
 
@@ -49,9 +50,11 @@ from skygrip_agents.learning.selection import candidates, select_checkpoint
 
 # Loaded on first use: these modules subclass stable-baselines3's classes (the train extra).
 _LAZY = {
-    "EVAL_SEED_OFFSET": "training", "build_model": "training", "train": "training",
+    "EVAL_SEED_OFFSET": "training", "VEC_ENVS": "training", "build_model": "training", "train": "training",
+    "SB3VectorEnv": "vector", "make_training_env": "vector",
     "CURRICULUM_KEYS": "callbacks", "ProgressCallback": "callbacks", "SaveNormalizeWithBest": "callbacks",
     "StartSpreadCurriculum": "callbacks", "SyncNormalizeEval": "callbacks", "check_curriculum": "callbacks",
+    "WallClock": "callbacks",
 }
 
 

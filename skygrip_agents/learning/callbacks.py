@@ -3,6 +3,7 @@ and a start-spread curriculum (stable-baselines3 classes: the ``train`` extra)."
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +14,7 @@ from skygrip_agents.common.files import write_atomic
 from skygrip_env import ConfigError
 
 __all__ = ["SyncNormalizeEval", "SaveNormalizeWithBest", "ProgressCallback", "StartSpreadCurriculum",
-           "check_curriculum"]
+           "WallClock", "check_curriculum"]
 
 #: A recipe's ``curriculum`` mapping: key -> (default, check, what is allowed).
 CURRICULUM_KEYS = {
@@ -80,6 +81,24 @@ class SyncNormalizeEval(EvalCallback):
         if self._train_env is not None:
             self._normalized_eval_env.obs_rms = self._train_env.obs_rms
         return super()._on_step()
+
+
+class WallClock(BaseCallback):
+    """Writes ``RUN/walltime.csv``: env steps and wall seconds since ``start`` (a
+    ``time.perf_counter()`` reading: train.py's start) every ``every`` calls (evaluations and
+    checkpoints fall on these), so learning curves can be drawn against wall time."""
+
+    def __init__(self, path: Path, every: int, start: float) -> None:
+        super().__init__()
+        self.path, self.every, self.start = Path(path), max(int(every), 1), start
+        if not self.path.is_file():
+            self.path.write_text("env_steps,wall_seconds\n")
+
+    def _on_step(self) -> bool:
+        if self.n_calls % self.every == 0:
+            with self.path.open("a") as f:
+                f.write(f"{self.num_timesteps},{time.perf_counter() - self.start:.2f}\n")
+        return True
 
 
 class SaveNormalizeWithBest(BaseCallback):

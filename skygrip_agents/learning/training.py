@@ -40,15 +40,17 @@ from skygrip_agents.learning.callbacks import (
     SaveNormalizeWithBest,
     StartSpreadCurriculum,
     SyncNormalizeEval,
+    WallClock,
     check_curriculum,
 )
 from skygrip_agents.learning.recipes import RUN_KEYS, load_hyperparams, parse_policy_kwargs
 from skygrip_agents.learning.runs import latest_checkpoint, next_run_dir, write_records
 from skygrip_agents.learning.sb3 import ALGOS, algo_class
 from skygrip_agents.learning.selection import select_checkpoint
+from skygrip_agents.learning.vector import make_training_env
 from skygrip_env import ConfigError, check_obs_frame, wrap_observations
 
-__all__ = ["EVAL_SEED_OFFSET", "build_model", "train"]
+__all__ = ["EVAL_SEED_OFFSET", "VEC_ENVS", "build_model", "train"]
 
 EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_SEED_OFFSET
 
@@ -70,28 +72,43 @@ def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool, ve
                             tensorboard_log=tensorboard_log, **kwargs)
 
 
+#: How the training envs run: batched in this process (SkyGripVectorEnv), or SB3's own.
+VEC_ENVS = ("batched", "subproc", "dummy")
+
+
 def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: dict[str, Any] | None = None,
           timesteps: int | None = None, n_envs: int | None = None, seed: int = 0, her: bool = False,
           hyperparams: Path | None = None, eval_freq: int = 20_000, eval_episodes: int = 10,
           out: Path = Path("runs"), record: dict[str, Any] | None = None, resume: Path | None = None,
-          progress: bool = True, checkpoint_freq: int | None = None, verbose: int = 0) -> Path:
+          progress: bool = True, checkpoint_freq: int | None = None, verbose: int = 0,
+          vec_env: str = "batched") -> Path:
     """Train ``algo`` on ``env_id``; return the run folder.
 
     ``timesteps`` / ``n_envs`` override the hyperparameters; the recipe's
     ``env_kwargs`` (YAML) are updated with ``env_kwargs``; ``her`` is HER replay
     (sac / td3 / tqc with ``obs_mode="goal"``); ``eval_freq`` and ``checkpoint_freq``
-    are in env steps. Several envs run in subprocesses (SubprocVecEnv, forkserver).
+    are in env steps. ``vec_env`` (:data:`VEC_ENVS`): ``"batched"`` steps the envs in this
+    process, batched (:class:`skygrip_env.SkyGripVectorEnv` through
+    :class:`~skygrip_agents.learning.vector.SB3VectorEnv`, the physics on both cores; the
+    evaluation envs too), ``"subproc"`` in SB3's ``SubprocVecEnv`` (forkserver; one env:
+    ``DummyVecEnv``), ``"dummy"`` in SB3's ``DummyVecEnv``; the recipe's ``torch_threads``
+    (default 1) sets torch's threads while learning.
     ``resume`` is a run folder: training continues from its newest checkpoint to
     the run's total timesteps, in the same folder. ``record`` is written to
     ``args.yml`` (train.py passes its command line), else this call's arguments.
-    Writes TensorBoard logs (``tb/``), ``checkpoints/`` and ``timing.yml`` (wall
-    seconds, env steps, env steps/s) and, with a curriculum, ``curriculum.yml``. A recipe
+    Writes TensorBoard logs (``tb/``), ``checkpoints/``, ``walltime.csv`` (env steps against
+    wall seconds since the call began, at every evaluation) and ``timing.yml`` (wall seconds
+    of learning, env steps, env steps/s, and ``total_wall_seconds`` of the whole call,
+    checkpoint selection included) and, with a curriculum, ``curriculum.yml``. A recipe
     with ``select_checkpoint: {episodes: N, seed: S}`` then picks the model on development
     seeds (:func:`skygrip_agents.learning.selection.select_checkpoint`, into ``RUN/selected/``).
     Bad settings raise :class:`skygrip_env.ConfigError`.
     """
+    began = time.perf_counter()
     if algo not in ALGOS:
         raise ConfigError(f"algo={algo!r} is not allowed; choose one of {list(ALGOS)}")
+    if vec_env not in VEC_ENVS:
+        raise ConfigError(f"vec_env={vec_env!r} is not allowed; choose one of {list(VEC_ENVS)}")
     check_development_seeds(seed, EVAL_SEED_OFFSET + 1, f"seed={seed} (its evaluations from seed + "
                             f"{EVAL_SEED_OFFSET})")
     if record is None:
@@ -130,17 +147,12 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if fine and env_kwargs.get("obs_mode", "state") != "state":
         raise ConfigError(f"fine_features: true needs obs_mode='state'; the recipe has "
                           f"obs_mode={env_kwargs.get('obs_mode')!r}")
-    # The recipe's observation transforms (none for world frame without fine features).
-    wrapper = {"wrapper_class": wrap_observations,
-               "wrapper_kwargs": {"obs_frame": obs_frame, "fine_features": fine}}
     n_envs = int(params.get("n_envs", 1))
-    vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
-        if n_envs > 1 else {}
+    torch_threads = params.get("torch_threads", 1)
+    if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
+        raise ConfigError(f"torch_threads={torch_threads!r} in the hyperparameters must be an integer >= 1")
     gym.make(env_id, **env_kwargs).close()  # bad kwargs fail here, in one line, not inside a worker
-    # "skygrip_env:" makes each subprocess import skygrip_env (which registers the ids) before gym.make.
-    env = make_vec_env(f"skygrip_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
-                       **vec_kwargs, **wrapper)  # checks env_kwargs
-    eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs, **wrapper)
+    env, eval_env = _training_envs(vec_env, env_id, n_envs, seed, env_kwargs, obs_frame, fine, eval_episodes)
     if resume is None:
         run = next_run_dir(Path(out), algo, env_id)
         write_records(run, params, record)
@@ -168,6 +180,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         CheckpointCallback(save_freq=max(every // n_envs, 1), save_path=str(run / "checkpoints"),
                            save_vecnormalize=normalize),
     ]
+    callbacks.append(WallClock(run / "walltime.csv", max(eval_freq // n_envs, 1), began))
     if checkpoint is not None:
         callbacks[0].continue_from(run / "evaluations.npz")
     if curriculum:
@@ -175,11 +188,10 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
     threads = torch.get_num_threads()
-    if n_envs > 1:
-        # The envs' subprocesses fill the cores; a second torch thread then spin-waits
-        # beside them (measured: 40,960 PPO steps on Approach, 943 env steps/s with two
-        # threads, 1,293 with one, and 54 s of CPU against 20 s).
-        torch.set_num_threads(1)
+    # One torch thread unless the recipe says otherwise: with the envs in subprocesses a second
+    # thread spin-waits beside them (40,960 PPO steps on Approach: 943 env steps/s with two
+    # threads, 1,293 with one); benchmarks/train_speed.py measures the batched path.
+    torch.set_num_threads(torch_threads)
     start, done = time.perf_counter(), model.num_timesteps
     try:
         model.learn(total_timesteps=max(total - done, 0), callback=CallbackList(callbacks),
@@ -193,14 +205,36 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     steps = model.num_timesteps - done
     timing = {"wall_seconds": round(wall, 1), "env_steps": int(steps),
               "env_steps_per_second": round(steps / max(wall, 1e-9), 1), "n_envs": n_envs,
-              "resumed_from_steps": int(done)}
+              "resumed_from_steps": int(done), "vec_env": vec_env}
     (run / "timing.yml").write_text(yaml.safe_dump(timing))
     env.close()
     eval_env.close()
     if selection:
         select_checkpoint(run, selection["episodes"], selection["seed"], workers=default_workers(),
                           env_id=env_id)
+    timing["total_wall_seconds"] = round(time.perf_counter() - began, 1)  # train.py's whole call, selection in
+    (run / "timing.yml").write_text(yaml.safe_dump(timing))
     return run
+
+
+def _training_envs(vec_env: str, env_id: str, n_envs: int, seed: int, env_kwargs: dict[str, Any], obs_frame: str,
+                   fine: bool, eval_episodes: int):
+    """The training and evaluation ``VecEnv`` s of ``vec_env`` with the recipe's observation
+    transforms; training envs seeded from ``seed``, evaluation ones from ``seed + EVAL_SEED_OFFSET``."""
+    if vec_env == "batched":
+        env = make_training_env(env_id, n_envs, seed, env_kwargs, obs_frame=obs_frame, fine_features=fine)
+        # Evaluation episodes split over a few batched envs (evaluate_policy counts them per env).
+        eval_env = make_training_env(env_id, min(eval_episodes, 8), seed + EVAL_SEED_OFFSET, env_kwargs,
+                                     obs_frame=obs_frame, fine_features=fine)
+        return env, eval_env
+    wrapper = {"wrapper_class": wrap_observations, "wrapper_kwargs": {"obs_frame": obs_frame, "fine_features": fine}}
+    vec_kwargs = dict(vec_env_cls=SubprocVecEnv, vec_env_kwargs=dict(start_method="forkserver")) \
+        if n_envs > 1 and vec_env == "subproc" else {}
+    # "skygrip_env:" makes each subprocess import skygrip_env (which registers the ids) before gym.make.
+    env = make_vec_env(f"skygrip_env:{env_id}", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
+                       **vec_kwargs, **wrapper)
+    eval_env = make_vec_env(env_id, n_envs=1, seed=seed + EVAL_SEED_OFFSET, env_kwargs=env_kwargs, **wrapper)
+    return env, eval_env
 
 
 def _selection_of(params: dict[str, Any]) -> dict[str, int] | None:
