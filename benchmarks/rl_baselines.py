@@ -221,8 +221,8 @@ def build_parser() -> ArgumentParser:
                    help="recipes to run (default: the module's RECIPES table)")
     p.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2], help="training seeds")
     p.add_argument("--timesteps", type=positive_int, help="override every recipe's budget (a smoke run)")
-    p.add_argument("--eval-freq", type=positive_int, default=20_000,
-                   help="env steps between the evaluations during training")
+    p.add_argument("--eval-freq", type=positive_int,
+                   help="env steps between the evaluations during training (default: the recipe's, else 20000)")
     p.add_argument("--episodes", type=positive_int, default=100, help=f"report seeds from {REPORT_SEED}")
     p.add_argument("--out", type=Path, default=Path("runs/rl_baselines"), help="where training writes runs")
     p.add_argument("--from-runs", type=Path, metavar="DIR", help="train nothing: score the run folders here")

@@ -120,7 +120,7 @@ class BatchPhysics:
         """Read env ``i``'s state again from its ``mjData`` (after code outside the batch wrote
         to it, e.g. a test placing the vehicle); the next step starts from there."""
         e, d = self.envs[i], self._datas[i]
-        mujoco.mjkinematics(e.model, d)
+        mujoco.mj_kinematics(e.model, d)
         self.qpos[i], self.qvel[i] = d.qpos, d.qvel
         self.ee[i], self.ee_mat[i], self.body_mat[i] = d.site_xpos[self.ee_site], d.site_xmat[self.ee_site], \
             d.xmat[self.body]

@@ -24,7 +24,8 @@ def test_hyperparams_merge_default_and_env_section():
     params = load_hyperparams("ppo", "SkyGrip-Hover-v0")
     assert params["total_timesteps"] == 400_000  # env override
     assert params["env_kwargs"] == {"terminate_on_success": False}  # the recipe's env arguments
-    assert params["n_steps"] == 256  # from default
+    assert params["n_steps"] == 64  # from default
+    assert params["eval_freq"] == 100_000  # a run key from default
     assert parse_policy_kwargs("dict(net_arch=dict(pi=[8], vf=[8]), log_std_init=-1.0)") == {
         "net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -1.0}
 

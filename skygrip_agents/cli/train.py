@@ -68,7 +68,8 @@ def build_parser() -> cli.ArgumentParser:
     p.add_argument("--hyperparams", type=Path, help="a recipe file (YAML keyed by env id)")
     p.add_argument("--recipe", metavar="NAME", help="a packaged recipe, e.g. ppo_curriculum or tqc_her "
                                                     "(default: the --algo's own)")
-    p.add_argument("--eval-freq", type=cli.positive_int, default=20000, help="env steps between evaluations")
+    p.add_argument("--eval-freq", type=cli.positive_int,
+                   help="env steps between evaluations (default: the recipe's eval_freq, else 20000)")
     p.add_argument("--eval-episodes", type=cli.positive_int, default=10)
     p.add_argument("--out", type=Path, default=Path("runs"))
     p.add_argument("--resume", type=Path, metavar="RUN",

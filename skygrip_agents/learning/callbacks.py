@@ -14,7 +14,7 @@ from skygrip_agents.common.files import write_atomic
 from skygrip_env import ConfigError
 
 __all__ = ["SyncNormalizeEval", "SaveNormalizeWithBest", "ProgressCallback", "StartSpreadCurriculum",
-           "WallClock", "check_curriculum"]
+           "TorchThreads", "WallClock", "check_curriculum"]
 
 #: A recipe's ``curriculum`` mapping: key -> (default, check, what is allowed).
 CURRICULUM_KEYS = {
@@ -81,6 +81,28 @@ class SyncNormalizeEval(EvalCallback):
         if self._train_env is not None:
             self._normalized_eval_env.obs_rms = self._train_env.obs_rms
         return super()._on_step()
+
+
+class TorchThreads(BaseCallback):
+    """torch's thread count: ``rollout`` threads while the policy acts (the batched envs' physics
+    has the cores then), ``update`` threads while it learns (the envs are idle)."""
+
+    def __init__(self, rollout: int = 1, update: int = 2) -> None:
+        super().__init__()
+        self.rollout, self.update = int(rollout), int(update)
+
+    def _on_rollout_start(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.rollout)
+
+    def _on_rollout_end(self) -> None:
+        import torch
+
+        torch.set_num_threads(self.update)
+
+    def _on_step(self) -> bool:
+        return True
 
 
 class WallClock(BaseCallback):

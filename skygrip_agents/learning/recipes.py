@@ -22,7 +22,8 @@ __all__ = ["RECIPES", "RUN_KEYS", "load_hyperparams", "parse_policy_kwargs", "re
 RECIPES = resources.files("skygrip_agents.learning") / "recipes"
 #: The keys of a recipe that configure the run, not the stable-baselines3 model.
 RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
-            "obs_frame", "fine_features", "select_checkpoint", "curriculum", "torch_threads")
+            "obs_frame", "fine_features", "select_checkpoint", "curriculum", "torch_threads",
+            "eval_freq")
 
 
 def recipe_path(algo: str) -> Any:

@@ -40,6 +40,7 @@ from skygrip_agents.learning.callbacks import (
     SaveNormalizeWithBest,
     StartSpreadCurriculum,
     SyncNormalizeEval,
+    TorchThreads,
     WallClock,
     check_curriculum,
 )
@@ -78,7 +79,7 @@ VEC_ENVS = ("batched", "subproc", "dummy")
 
 def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: dict[str, Any] | None = None,
           timesteps: int | None = None, n_envs: int | None = None, seed: int = 0, her: bool = False,
-          hyperparams: Path | None = None, eval_freq: int = 20_000, eval_episodes: int = 10,
+          hyperparams: Path | None = None, eval_freq: int | None = None, eval_episodes: int = 10,
           out: Path = Path("runs"), record: dict[str, Any] | None = None, resume: Path | None = None,
           progress: bool = True, checkpoint_freq: int | None = None, verbose: int = 0,
           vec_env: str = "batched") -> Path:
@@ -87,7 +88,8 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     ``timesteps`` / ``n_envs`` override the hyperparameters; the recipe's
     ``env_kwargs`` (YAML) are updated with ``env_kwargs``; ``her`` is HER replay
     (sac / td3 / tqc with ``obs_mode="goal"``); ``eval_freq`` and ``checkpoint_freq``
-    are in env steps. ``vec_env`` (:data:`VEC_ENVS`): ``"batched"`` steps the envs in this
+    are in env steps (default: the recipe's ``eval_freq`` / ``checkpoint_freq``, else 20,000
+    and a quarter of the run). ``vec_env`` (:data:`VEC_ENVS`): ``"batched"`` steps the envs in this
     process, batched (:class:`skygrip_env.SkyGripVectorEnv` through
     :class:`~skygrip_agents.learning.vector.SB3VectorEnv`, the physics on both cores; the
     evaluation envs too), ``"subproc"`` in SB3's ``SubprocVecEnv`` (forkserver; one env:
@@ -131,6 +133,10 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
             params["n_envs"] = n_envs
         params["env_kwargs"] = {**(params.get("env_kwargs") or {}), **(env_kwargs or {})}
     env_kwargs = dict(params.get("env_kwargs") or {})
+    if eval_freq is None:
+        eval_freq = params.get("eval_freq", 20_000)
+    if isinstance(eval_freq, bool) or not isinstance(eval_freq, int) or eval_freq < 1:
+        raise ConfigError(f"eval_freq={eval_freq!r} must be an integer >= 1 (env steps)")
     selection = _selection_of(params)  # checked before any env starts
     curriculum = check_curriculum(params.get("curriculum"))
     if curriculum and "start_spread" in env_kwargs:
@@ -181,6 +187,8 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
                            save_vecnormalize=normalize),
     ]
     callbacks.append(WallClock(run / "walltime.csv", max(eval_freq // n_envs, 1), began))
+    if vec_env == "batched" and torch_threads > 1:
+        callbacks.append(TorchThreads(rollout=1, update=torch_threads))  # the physics has the cores meanwhile
     if checkpoint is not None:
         callbacks[0].continue_from(run / "evaluations.npz")
     if curriculum:
@@ -188,10 +196,11 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if progress:
         callbacks.append(ProgressCallback(total, f"{algo} {env_id} seed {seed}"))
     threads = torch.get_num_threads()
-    # One torch thread unless the recipe says otherwise: with the envs in subprocesses a second
+    # The recipe's torch_threads (default 1) while learning: with the envs in subprocesses a second
     # thread spin-waits beside them (40,960 PPO steps on Approach: 943 env steps/s with two
-    # threads, 1,293 with one); benchmarks/train_speed.py measures the batched path.
-    torch.set_num_threads(torch_threads)
+    # threads, 1,293 with one); with the batched envs TorchThreads gives torch one thread while
+    # the physics runs, the recipe's during the update (benchmarks/train_speed.py).
+    torch.set_num_threads(1 if vec_env == "batched" else torch_threads)
     start, done = time.perf_counter(), model.num_timesteps
     try:
         model.learn(total_timesteps=max(total - done, 0), callback=CallbackList(callbacks),

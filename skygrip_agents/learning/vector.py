@@ -32,19 +32,22 @@ __all__ = ["SB3VectorEnv", "make_training_env"]
 def _rows(infos: dict, n: int) -> list[dict]:
     """Gymnasium's vector infos (an array per key, ``_key`` masks) as one dict per env, the values
     as the single env gives them (numpy scalars as Python ones, vectors as rows)."""
-    out: list[dict] = [{} for _ in range(n)]
+    keys, columns, partial = [], [], []
     for key, value in infos.items():
         if key.startswith("_") or key in ("final_obs", "final_info"):
             continue
         mask = infos.get(f"_{key}")
-        present = range(n) if mask is None else np.flatnonzero(mask).tolist()
-        if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype != object:
-            items = value.tolist()
-            for i in present:
-                out[i][key] = items[i]
+        column = value.tolist() if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype != object \
+            else list(value)
+        if mask is None or mask.all():
+            keys.append(key)
+            columns.append(column)
         else:
-            for i in present:
-                out[i][key] = value[i]
+            partial.append((key, column, np.flatnonzero(mask).tolist()))
+    out = [dict(zip(keys, row, strict=True)) for row in zip(*columns, strict=True)] if keys else [{} for _ in range(n)]
+    for key, column, present in partial:
+        for i in present:
+            out[i][key] = column[i]
     return out
 
 

@@ -3,29 +3,34 @@
 # Why each key is what it is: docs/changelog.md.
 default:
   policy: MlpPolicy
-  n_envs: 8
+  # 64 batched envs (train.py --vec-env batched: SkyGripVectorEnv, physics on both cores),
+  # 64-step rollouts (4,096 steps), 4 minibatches of 1,024, 5 epochs, 128 x 128 nets, torch on
+  # both cores while it learns: chosen for throughput (benchmarks/train_speed.py)
+  n_envs: 64
   total_timesteps: 2000000
   normalize: true
   learning_rate: 3.0e-4
-  n_steps: 256
-  batch_size: 512
-  n_epochs: 10
+  n_steps: 64
+  batch_size: 1024
+  n_epochs: 5
   gamma: 0.99
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: "dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-1.0)"
+  torch_threads: 2
+  eval_freq: 100000
+  policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-1.0)"
 SkyGrip-Hover-v0:
   total_timesteps: 400000
   # whole episodes: the dense reward then pays for holding, not for reaching the ball once
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
-  total_timesteps: 400000
+  total_timesteps: 800000
   # flowers face every direction: the same manoeuvre reads the same in the heading frame
   obs_frame: heading
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
-  total_timesteps: 800000
+  total_timesteps: 1600000
   # the model is picked on development seeds, success less contacts (a reward cannot see a few % contacts)
   select_checkpoint: {episodes: 100, seed: 7000}
   obs_frame: heading
