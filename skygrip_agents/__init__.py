@@ -25,9 +25,24 @@ Quick start::
 
 from __future__ import annotations
 
-from skygrip_agents.common import Agent, ReportsMode, ReportsTarget, SB3Predict, Settings, settings_table
+from skygrip_agents.common import (
+    Agent,
+    ReportsMode,
+    ReportsOverrides,
+    ReportsTarget,
+    SB3Predict,
+    Settings,
+    settings_table,
+)
 from skygrip_agents.evaluation import AgentFactory, Evaluation, run_episode, run_episodes, summarize
-from skygrip_agents.expert import TASK_PRESETS, ExpertAgent, ExpertSettings, settings_for_env
+from skygrip_agents.expert import (
+    TASK_PRESETS,
+    ExpertAgent,
+    ExpertSettings,
+    ShieldedAgent,
+    ShieldSettings,
+    settings_for_env,
+)
 from skygrip_agents.learning import available as available_policies
 from skygrip_agents.learning import pretrained_agent
 from skygrip_agents.mission import ClassicalExpert, MissionExpert, MissionSettings, classical_expert
@@ -37,9 +52,9 @@ from skygrip_agents.registry import AGENT_KINDS, AgentSpec, check_agent_name, ev
 __version__ = "0.2.0"
 __all__ = [
     # agents and their settings
-    "Agent", "ReportsMode", "ReportsTarget", "SB3Predict", "ExpertAgent", "ExpertSettings", "TASK_PRESETS",
-    "settings_for_env", "MissionExpert", "MissionSettings", "ClassicalExpert", "classical_expert", "Settings",
-    "settings_table",
+    "Agent", "ReportsMode", "ReportsOverrides", "ReportsTarget", "SB3Predict", "ExpertAgent", "ExpertSettings",
+    "TASK_PRESETS", "ShieldedAgent", "ShieldSettings", "settings_for_env", "MissionExpert", "MissionSettings",
+    "ClassicalExpert", "classical_expert", "Settings", "settings_table",
     # the registry of --agent specs
     "AGENT_KINDS", "AgentSpec", "check_agent_name", "make_agent",
     # scoring

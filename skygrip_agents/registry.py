@@ -11,6 +11,8 @@ A spec is ``KIND`` or ``KIND:ARGUMENT``:
 ``sb3:PATH``        a saved stable-baselines3 model (``sb3:ALGO:PATH`` names the algorithm)
 ``torch:PATH``      a BC / DAgger / student ``policy.pt``
 ``pretrained:NAME`` a policy shipped for the env's id (``rl``, an algorithm, ``bc``, ...)
+``shielded:SPEC``   agent ``SPEC`` (any of these, rates mode) wearing the flower-safety shield
+                    (:class:`~skygrip_agents.expert.ShieldedAgent`), e.g. ``shielded:pretrained:rl``
 ``py:MOD:FACTORY``  a user's own agent: ``FACTORY(env)`` from the importable module ``MOD``
                     (e.g. ``py:my_pkg.agents:make``) returning an :class:`~skygrip_agents.Agent`
 ==================  ==========================================================================
@@ -31,10 +33,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+import skygrip_env
 from skygrip_agents.common.agent import Agent, SB3Predict
 from skygrip_agents.common.literals import literal_value
 from skygrip_agents.evaluation import AgentFactory, Evaluation, run_episodes
-from skygrip_agents.expert import ExpertSettings
+from skygrip_agents.expert import ExpertSettings, ShieldedAgent, settings_for_env
 from skygrip_agents.learning import SB3Agent, policy_agent, policy_dir, pretrained_agent
 from skygrip_agents.mission import classical_expert
 from skygrip_agents.perception import DETECTOR_KINDS
@@ -144,6 +147,23 @@ def _build_pretrained(argument: str, env: gym.Env, perception: str) -> Agent:
     return pretrained_agent(argument, env.spec.id)
 
 
+def _check_shielded(argument: str, env_id: str | None) -> None:
+    kind, inner = _parse(argument)
+    if kind == "shielded":
+        raise ConfigError(f"agent shielded:{argument}: one shield is enough")
+    AGENT_KINDS[kind].check(inner, env_id)
+
+
+def _build_shielded(argument: str, env: gym.Env, perception: str) -> Agent:
+    unwrapped = env.unwrapped
+    if isinstance(unwrapped, skygrip_env.PollinateEnv):
+        raise ConfigError(f"agent shielded:{argument}: the shield guards one flower's task (Hover, Approach, "
+                          "Align); the mission expert keeps its own clearance")
+    expert = settings_for_env(env.spec.id if env.spec else "", standoff=unwrapped.standoff, perception=perception)
+    return ShieldedAgent(make_agent(argument, env, perception), expert, unwrapped.obs_mode, unwrapped.action_mode,
+                         unwrapped.control_dt, unwrapped.image_size)
+
+
 #: Every agent kind, in the order the choices are listed.
 AGENT_KINDS: dict[str, _Kind] = {
     "expert": _Kind("expert | expert:K=V,...", False,
@@ -155,6 +175,7 @@ AGENT_KINDS: dict[str, _Kind] = {
     "sb3": _Kind("sb3:PATH", True, _check_sb3, lambda argument, env, perception: SB3Agent(argument)),
     "torch": _Kind("torch:PATH", True, _check_torch, lambda argument, env, perception: policy_agent(argument)),
     "pretrained": _Kind("pretrained:NAME", True, _check_pretrained, _build_pretrained),
+    "shielded": _Kind("shielded:SPEC", True, _check_shielded, _build_shielded),
     "py": _Kind("py:MODULE:FACTORY", True, _check_py, _build_py),
 }
 

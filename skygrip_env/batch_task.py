@@ -92,8 +92,9 @@ class BatchTask:
         self._index = first._observer._index
         self._low, self._high = first._observer.low, first._observer.high
         wind = first._wind
-        self.gust_std, tau = wind.gust_std, wind.tau
-        self._decay = math.exp(-self.control_dt / tau)
+        self._decay = math.exp(-self.control_dt / wind.tau)
+        # per env: fault randomization may draw each episode's gusts
+        self.gust_std = np.full(n, wind.gust_std)
         self._scale = self.gust_std * math.sqrt(1.0 - self._decay * self._decay)
         self.time, self.steps = np.zeros(n), np.zeros(n, dtype=np.int64)
         self.prev_action, self.hold = np.zeros((n, ACTION_DIM)), np.zeros(n)
@@ -111,6 +112,8 @@ class BatchTask:
         self.prev_action[i], self.hold[i], self.succeeded[i] = e._prev_action, e._hold, e._succeeded
         self.target_pos[i], self.target_normal[i] = e._target_pos, e._target_normal
         self.wind_mean[i], self.gust[i] = e._wind.mean, e._wind.gust
+        self.gust_std[i] = e._wind.gust_std
+        self._scale[i] = e._wind.gust_std * math.sqrt(1.0 - self._decay * self._decay)
         self.heads[i] = heads_array(e._head_fronts)
         self._rngs[i] = e.np_random  # a seeded reset replaces it
         d = e.data
@@ -147,15 +150,16 @@ class BatchTask:
         p, live = self.physics, np.flatnonzero(active)
         self.time[live] += self.control_dt
         self.steps[live] += 1
-        if self.gust_std != 0.0:
+        gusty = live[self.gust_std[live] != 0.0]
+        if gusty.size:
             raw = np.zeros((len(self.envs), 3))
             rngs = self._rngs
-            for i in live.tolist():
+            for i in gusty.tolist():
                 raw[i] = rngs[i].standard_normal(3)
-            noise = raw * self._scale
+            noise = raw * self._scale[:, None]
             noise[:, 2] *= VERTICAL_GUST_FRACTION
             gust = self._decay * self.gust + noise
-            self.gust[live] = gust[live]
+            self.gust[gusty] = gust[gusty]
         qpos, qvel = p.qpos, p.qvel
         non_finite = ~np.isfinite(qpos).all(axis=1) | ~np.isfinite(qvel).all(axis=1) | (p.warnings > 0).any(axis=1)
         for i in np.flatnonzero(non_finite & active):  # diverged: keep the observation finite (rare)

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from skygrip_env.errors import ConfigError, check_bool, check_choice, check_int, check_range
+from skygrip_env.fault_randomization import check_randomize_faults
 
 OBS_MODES = ("state", "rgbd", "goal")
 ACTION_MODES = ("rates", "velocity", "motors")
@@ -115,6 +116,8 @@ PARAMETERS: tuple[Parameter, ...] = (
     _P("camera_pose_error", (0.0, 0.0), "(0-0.05 m, 0-5 deg)", "per-episode camera mount error std",
        _numbers([(0.0, 0.05), (0.0, 5.0)])),
     _P("image_noise_std", 0.0, "0-30", "RGB noise std (0-255) + motion blur", _range(0.0, 30.0)),
+    _P("randomize_faults", False, "bool or mapping", "a fault set drawn per episode (wind, latency, mass, "
+       "rotor, camera; see fault_randomization)", check_randomize_faults),
 )
 NAMES = tuple(p.name for p in PARAMETERS)
 

@@ -23,6 +23,7 @@ from skygrip_env.camera import DepthCamera
 from skygrip_env.config import ACTION_MODES, OBS_MODES, RENDER_MODES  # noqa: F401  (re-exported)
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import ActionError, check_range
+from skygrip_env.fault_randomization import FaultRandomization, check_randomize_faults
 from skygrip_env.faults import Faults, FaultSettings
 from skygrip_env.geometry import head_clearance, yaw_of_quat
 from skygrip_env.observation import ACTION_DIM, StateObserver, state_bounds
@@ -33,7 +34,7 @@ from skygrip_env.termination import ContactClassifier, recover_from_divergence, 
 from skygrip_env.wind import Wind, drag_force
 
 
-class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
+class SkyGripEnv(StepReward, SceneControl, FaultRandomization, gym.Env, EzPickle):
     """Base class; see the task classes (Hover, Approach, Align) for the documentation."""
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 50}
@@ -77,6 +78,7 @@ class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
         camera_blackout: float = 0.0,
         camera_pose_error: tuple[float, float] = (0.0, 0.0),
         image_noise_std: float = 0.0,
+        randomize_faults: bool | dict[str, Any] = False,
         **unknown: Any,
     ) -> None:
         config.check_unknown(unknown)
@@ -115,6 +117,7 @@ class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
             tuple(float(v) for v in rotor_efficiency), float(rotor_fault_time), float(action_latency),
             float(mass_scale), float(camera_blackout), tuple(float(v) for v in camera_pose_error),
             float(image_noise_std))
+        self._fault_distribution = check_randomize_faults("randomize_faults", randomize_faults)
         self._build_model()
         self._build_spaces()
         self._camera = DepthCamera(self.model, self.image_size, self.depth_noise_std, self.depth_missing_prob)
@@ -148,7 +151,7 @@ class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
         self._flight = FlightStack(m, self.data, self.action_mode, self.physics_dt, self.n_substeps,
                                    self._body_id)
         self._faults = Faults(self.faults, m, self._flight.rotor_ids, self._body_id, "quadrotor/arm_camera",
-                              self.control_dt) if self.faults.any else None
+                              self.control_dt) if self.faults.any or self._fault_distribution else None
         self._observer = StateObserver(m, self.obs_mode, self._arm_qadr, self._arm_dadr, self.state_noise_std)
 
     def _build_spaces(self) -> None:
@@ -232,6 +235,7 @@ class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
         self._target_pos = np.array(episode.target_pos, dtype=float)
         self._target_normal = np.array(episode.target_normal, dtype=float)
         self._flight.reset(yaw_of_quat(d.qpos[3:7]))
+        drawn = self._draw_faults()
         self._wind.reset(self.np_random)
         self._prev_action = np.zeros(ACTION_DIM)
         self._prev_action[0] = spec.thrust_to_action(spec.HOVER_THRUST)
@@ -244,9 +248,8 @@ class SkyGripEnv(StepReward, SceneControl, gym.Env, EzPickle):
             self._faults.reset(self.np_random, self._prev_action, self._episode_seconds())
         mujoco.mj_forward(m, d)
         self._flight.rate_ctrl.reset()
-        obs = self._get_obs()
         info = self._get_info(flower_contact=False, reason=None)
-        return obs, info
+        return self._get_obs(), info if drawn is None else {**info, "faults": drawn}
 
     def step(self, action):
         a, applied = self._begin_step(action)

@@ -51,19 +51,28 @@ class Faults:
 
     def __init__(self, settings: FaultSettings, model: mujoco.MjModel, rotor_ids, body_id: int,
                  camera: str, control_dt: float) -> None:
-        self.settings = s = settings
         self._model = model
         self._rotor_ids = list(rotor_ids)
         self._nominal_gain = model.actuator_gainprm[self._rotor_ids, 0].copy()
         self._camera_id = model.camera(camera).id
         self._nominal_cam = (model.cam_pos[self._camera_id].copy(), model.cam_quat[self._camera_id].copy())
-        self._delay_steps = int(round(s.action_latency / control_dt))
+        self._body_id = body_id
+        self._nominal_mass = (float(model.body_mass[body_id]), model.body_inertia[body_id].copy())
+        self._control_dt = control_dt
         self._queue: collections.deque = collections.deque()
         self._rotor_fault_on = False
         self._blackout = (math.inf, -math.inf)
-        if s.mass_scale != 1.0:  # the airframe only; the arm keeps its figures
-            model.body_mass[body_id] *= s.mass_scale
-            model.body_inertia[body_id] *= s.mass_scale
+        self.configure(settings)
+
+    def configure(self, settings: FaultSettings) -> None:
+        """Take ``settings`` from the next :meth:`reset` on (fault randomization draws them per
+        episode); the mass scale applies at once (the airframe only; the arm keeps its figures)."""
+        self.settings = settings
+        self._delay_steps = int(round(settings.action_latency / self._control_dt))
+        mass, inertia = self._nominal_mass
+        self._model.body_mass[self._body_id] = mass * settings.mass_scale if settings.mass_scale != 1.0 else mass
+        self._model.body_inertia[self._body_id] = inertia * settings.mass_scale if settings.mass_scale != 1.0 \
+            else inertia
 
     def reset(self, rng: np.random.Generator, first_action: np.ndarray, episode_seconds: float) -> None:
         s, m = self.settings, self._model

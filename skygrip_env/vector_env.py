@@ -217,6 +217,9 @@ class SkyGripVectorEnv(VectorEnv):
         for key, value in infos.items():
             if key.startswith("_") or not infos.get(f"_{key}", np.zeros(self.num_envs, bool))[i]:
                 continue
+            if isinstance(value, dict):  # a nested info (the reset's "faults")
+                out[key] = self._row_info(value, i)
+                continue
             item = value[i]
             out[key] = item.copy() if isinstance(item, np.ndarray) else item.item() if isinstance(item, np.generic) \
                 else item
@@ -260,6 +263,11 @@ class SkyGripVectorEnv(VectorEnv):
 def _clear(infos: dict, key: str, rows) -> None:
     """Rows ``rows`` of ``infos[key]`` as Gymnasium leaves an env without the key: zero (None for objects)."""
     array = infos[key]
+    if isinstance(array, dict):  # a nested info: each of its keys, and their masks
+        for sub in [k for k in array if not k.startswith("_")]:
+            array[f"_{sub}"][rows] = False
+            _clear(array, sub, rows)
+        return
     array[rows] = None if array.dtype == object else 0
 
 

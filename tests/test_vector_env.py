@@ -183,8 +183,8 @@ def place(ours: SkyGripVectorEnv, ref, i: int, how: str) -> None:
     ours.physics.refresh(i)
 
 
-def make_pair(env_id: str, action_mode: str, obs_mode: str, autoreset: AutoresetMode):
-    kwargs = {"action_mode": action_mode, "obs_mode": obs_mode}
+def make_pair(env_id: str, action_mode: str, obs_mode: str, autoreset: AutoresetMode, **extra):
+    kwargs = {"action_mode": action_mode, "obs_mode": obs_mode, **extra}
     if obs_mode == "rgbd":
         kwargs.update(image_width=24, image_height=18)
     limit = LIMITS.get((env_id, action_mode), LIMIT) if steps_for(env_id, action_mode, obs_mode) >= 600 else 100
@@ -197,7 +197,28 @@ def make_pair(env_id: str, action_mode: str, obs_mode: str, autoreset: Autoreset
 
 @pytest.mark.parametrize(("env_id", "action_mode", "obs_mode"), CASES)
 def test_batched_envs_play_the_single_envs_episodes(env_id, action_mode, obs_mode):
-    ours, ref = make_pair(env_id, action_mode, obs_mode, AutoresetMode.NEXT_STEP)
+    play_side_by_side(env_id, action_mode, obs_mode)
+
+
+#: Fault randomization (a fault set per episode): the draws, the per-env gusts, command delays,
+#: rotor losses, mass scales and (rgbd) camera faults follow the single envs'.
+FAULT_CASES = [("SkyGrip-Approach-v0", "rates", "state"), ("SkyGrip-Align-v0", "rates", "goal"),
+               ("SkyGrip-Hover-v0", "velocity", "state"), ("SkyGrip-Align-v0", "rates", "rgbd"),
+               ("SkyGrip-Pollinate-v0", "motors", "state")]
+
+
+@pytest.mark.parametrize(("env_id", "action_mode", "obs_mode"), FAULT_CASES)
+def test_batched_envs_play_the_single_envs_episodes_under_random_faults(env_id, action_mode, obs_mode):
+    # the expert (rates mode) holds under the faults; the straight-line velocity driver need not
+    first = play_side_by_side(env_id, action_mode, obs_mode, action_mode == "rates", randomize_faults=True)
+    drawn = first[1]["faults"]
+    assert any(bool(np.any(drawn[f"_{key}"])) for key in ("wind_speed", "action_latency", "mass_scale"))
+
+
+def play_side_by_side(env_id: str, action_mode: str, obs_mode: str, need_success: bool = True, **extra):
+    """N batched envs and N single envs played with the same actions: every step's five values
+    equal, and every termination reason (success where the drivers hold) seen. Returns the reset."""
+    ours, ref = make_pair(env_id, action_mode, obs_mode, AutoresetMode.NEXT_STEP, **extra)
     assert isinstance(ours, SkyGripVectorEnv)
     first = ref.reset(seed=SEED)
     assert_same(ours.reset(seed=SEED), first)
@@ -220,7 +241,7 @@ def test_batched_envs_play_the_single_envs_episodes(env_id, action_mode, obs_mod
         done = terminated | truncated
         drivers.ended(done)
     expected = {"crash", "flower_contact", "out_of_room", "non_finite"}
-    if (env_id, action_mode) in SUCCEEDS and (obs_mode != "rgbd" or LONG):
+    if need_success and (env_id, action_mode) in SUCCEEDS and (obs_mode != "rgbd" or LONG):
         expected.add("success")  # the steering drivers hold the end-effector on the target
     assert expected <= reasons, f"termination reasons seen: {sorted(reasons)}"
     assert truncations > 0
@@ -228,6 +249,7 @@ def test_batched_envs_play_the_single_envs_episodes(env_id, action_mode, obs_mod
         assert within > 0
     ours.close()
     ref.close()
+    return first
 
 
 @pytest.mark.parametrize("obs_mode", ["state", "goal"])

@@ -6,7 +6,7 @@ The bottom layer: it imports nothing of :mod:`skygrip_agents` above it.
 
 from __future__ import annotations
 
-from skygrip_agents.common.agent import Agent, ReportsMode, ReportsTarget, SB3Predict
+from skygrip_agents.common.agent import Agent, ReportsMode, ReportsOverrides, ReportsTarget, SB3Predict
 from skygrip_agents.common.arguments import (
     ArgumentParser,
     add_env_arguments,
@@ -21,7 +21,8 @@ from skygrip_agents.common.settings import Settings, settings_table
 from skygrip_agents.common.validation import FINITE, above, below, check_real, errors_as
 
 __all__ = [
-    "FINITE", "REPORT_SEEDS", "Agent", "ArgumentParser", "ReportsMode", "ReportsTarget", "SB3Predict", "Settings",
+    "FINITE", "REPORT_SEEDS", "Agent", "ArgumentParser", "ReportsMode", "ReportsOverrides", "ReportsTarget",
+    "SB3Predict", "Settings",
     "above", "add_env_arguments", "below", "check_development_seeds", "check_real", "errors_as", "exit_on_error",
     "literal_value", "parse_env_kwargs", "parse_pairs", "positive_int", "settings_table", "write_atomic",
     "write_json",

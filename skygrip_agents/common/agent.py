@@ -4,7 +4,8 @@ Every agent the suite builds or scores satisfies :class:`Agent`: ``reset(seed)``
 episode, ``act(obs)`` returns the action for one observation of the env it was built for.
 An agent may also report what it is doing: ``fsm_state`` (its mode, a str;
 :class:`ReportsMode`) and ``target_estimate`` (world xyz of the target it flies to, or None;
-:class:`ReportsTarget`); the episode runner records each when the agent has it. A user's own agent needs nothing
+:class:`ReportsTarget`) and, a shield, ``override_steps`` (:class:`ReportsOverrides`); the
+episode runner records each when the agent has it. A user's own agent needs nothing
 more than the protocol (``--agent py:package.module:factory``).
 
 :class:`SB3Predict` gives any agent stable-baselines3's
@@ -23,7 +24,7 @@ import numpy as np
 
 from skygrip_env import ConfigError
 
-__all__ = ["Agent", "ReportsMode", "ReportsTarget", "SB3Predict"]
+__all__ = ["Agent", "ReportsMode", "ReportsOverrides", "ReportsTarget", "SB3Predict"]
 
 
 @runtime_checkable
@@ -49,6 +50,18 @@ class ReportsTarget(Protocol):
 
     @property
     def target_estimate(self) -> np.ndarray | None: ...
+
+
+@runtime_checkable
+class ReportsOverrides(Protocol):
+    """An agent that overrides another's actions (a safety shield): the steps of this episode it
+    flew itself, and the steps played."""
+
+    @property
+    def override_steps(self) -> int: ...
+
+    @property
+    def steps(self) -> int: ...
 
 
 def _vector_of(observation: Any) -> Any:

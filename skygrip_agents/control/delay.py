@@ -120,11 +120,13 @@ class CommandDelay:
         if self._sent:
             self._sent[-1] = np.asarray(u, dtype=float).copy()
 
-    def in_flight(self) -> list[np.ndarray]:
-        """The commands sent but not yet acting (oldest first), by the estimate."""
-        if self.delay == 0:
+    def in_flight(self, delay: int | None = None) -> list[np.ndarray]:
+        """The commands sent but not yet acting (oldest first), by the estimate (or with ``delay``
+        steps of delay)."""
+        delay = self.delay if delay is None else int(delay)
+        if delay <= 0:
             return []
-        return list(self._sent)[-self.delay:]
+        return list(self._sent)[-delay:]
 
     def applied(self) -> np.ndarray | None:
         """The command acting during the step just begun (sent ``delay`` steps ago), if known."""
@@ -133,12 +135,13 @@ class CommandDelay:
         index = -1 - self.delay
         return self._sent[index] if len(self._sent) >= -index else None
 
-    def predict(self, x: np.ndarray, thrust: float, force: np.ndarray) -> np.ndarray:
+    def predict(self, x: np.ndarray, thrust: float, force: np.ndarray, delay: int | None = None) -> np.ndarray:
         """Where the vehicle will be when this step's command lands: ``x`` (13,) rolled forward over
         the commands in flight, with the disturbance ``force`` (N). Without a delay estimate that is
         ``x`` itself; with one, a model state (14,) whose last entry is the collective thrust
-        (N) the motors will have reached."""
-        pending = self.in_flight()
+        (N) the motors will have reached. ``delay`` (steps) replaces the estimate (a shield's
+        worst case)."""
+        pending = self.in_flight(delay)
         if not pending:
             return x
         state = np.append(np.asarray(x, dtype=float), thrust)

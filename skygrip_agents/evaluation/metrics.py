@@ -47,8 +47,19 @@ def summarize(env_id: str, agent: str, seed: int, results: list[dict], wall: flo
         "target_estimate_missing": sum(r["target_estimate_error_m"] is None for r in results),
         "ee_clearance_min_m": float(min(r["ee_clearance_min_m"] for r in results)) if n else None,
         **_mission_summary(results),
+        **_shield_summary(results),
         "per_episode": results,
     }
+
+
+def _shield_summary(results: list[dict]) -> dict[str, Any]:
+    """A shielded agent's override figures: the mean share of steps the shield flew, and the share of
+    episodes it flew in at all; nothing for other agents."""
+    if not results or "shield_override_rate" not in results[0]:
+        return {}
+    rates = [r["shield_override_rate"] for r in results]
+    return {"shield_override_rate": float(np.mean(rates)),
+            "shield_override_episodes": sum(r["shield_override_steps"] > 0 for r in results) / len(results)}
 
 
 def _mission_summary(results: list[dict]) -> dict[str, Any]:

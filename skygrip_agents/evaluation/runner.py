@@ -27,7 +27,7 @@ import gymnasium as gym
 import numpy as np
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_agents.common.agent import Agent, ReportsMode, ReportsTarget
+from skygrip_agents.common.agent import Agent, ReportsMode, ReportsOverrides, ReportsTarget
 from skygrip_agents.evaluation.metrics import summarize
 from skygrip_agents.evaluation.video import video_frame
 from skygrip_env import ConfigError
@@ -79,8 +79,11 @@ class EpisodeLog:
 def run_episode(env: gym.Env, agent: Agent, seed: int, frames: list | None = None) -> tuple[dict, EpisodeLog]:
     """Play one episode of ``agent`` from ``env.reset(seed=seed)``; append video frames to ``frames`` if
     given. The agent's ``fsm_state`` and ``target_estimate`` are recorded where it reports them
-    (:class:`~skygrip_agents.common.ReportsMode`, :class:`~skygrip_agents.common.ReportsTarget`)."""
+    (:class:`~skygrip_agents.common.ReportsMode`, :class:`~skygrip_agents.common.ReportsTarget`), a
+    shield's override steps and rate (:class:`~skygrip_agents.common.ReportsOverrides`), and the
+    reset's drawn ``faults`` (``randomize_faults``)."""
     obs, info = env.reset(seed=seed)
+    drawn = info.get("faults")  # the episode's fault set (randomize_faults)
     agent.reset(seed=seed)
     reports_mode, reports_target = isinstance(agent, ReportsMode), isinstance(agent, ReportsTarget)
     log = EpisodeLog(seed=seed)
@@ -120,6 +123,11 @@ def run_episode(env: gym.Env, agent: Agent, seed: int, frames: list | None = Non
         "target_estimate_error_m": None if estimate is None
         else float(np.linalg.norm(np.asarray(estimate) - info["target_pos"])),
     }
+    if isinstance(agent, ReportsOverrides):  # a shield: how often it flew instead of its agent
+        result["shield_override_steps"] = int(agent.override_steps)
+        result["shield_override_rate"] = agent.override_steps / max(agent.steps, 1)
+    if drawn is not None:
+        result["faults"] = drawn
     if log.mission:
         result.update({k: v for k, v in log.mission.items() if k not in ("flower_targets", "layout")})
     return result, log

@@ -8,7 +8,9 @@
   from the standoff geometry;
 * the arm's command (:mod:`~skygrip_agents.expert.arm`);
 * RECOVER's reflex (:mod:`~skygrip_agents.expert.recover`): the level climb outside MPPI and
-  the arm's swing aside.
+  the arm's swing aside;
+* the shield (:mod:`~skygrip_agents.expert.shield`): the clearance check and the climb, worn by
+  any rates-mode agent (:class:`ShieldedAgent`, ``--agent shielded:SPEC``).
 """
 
 from __future__ import annotations
@@ -38,10 +40,12 @@ from skygrip_agents.expert.guidance import (
 )
 from skygrip_agents.expert.recover import CLIMB_DONE, RecoverReflex
 from skygrip_agents.expert.settings import TASK_PRESETS, ExpertSettings, preset_for_env, settings_for_env
+from skygrip_agents.expert.shield import ShieldedAgent, ShieldSettings, keepout_clearance
 
 __all__ = [
     "ARM_HANG", "CLIMB_DONE", "INTEGRAL_LIMIT", "TASK_PRESETS", "WEIGHT", "ArmController", "ExpertAgent",
     "ExpertSettings", "FSMConfig", "FSMConfigError", "FSMInputError", "FSMInputs", "FSMState", "FlowerFSM",
-    "Guidance", "Mode", "RecoverReflex", "Standoff", "Target", "Transition", "ee_above", "flower_surface",
-    "preset_for_env", "push_toward", "settings_for_env", "transition",
+    "Guidance", "Mode", "RecoverReflex", "ShieldSettings", "ShieldedAgent", "Standoff", "Target", "Transition",
+    "ee_above", "flower_surface", "keepout_clearance", "preset_for_env", "push_toward", "settings_for_env",
+    "transition",
 ]
