@@ -80,3 +80,20 @@ def test_the_shield_refuses_what_it_cannot_model():
         make_agent("shielded:zero", gym.make("SkyGrip-Pollinate-v0"))
     with pytest.raises(ConfigError, match="not an agent"):
         ShieldedAgent(object())
+
+
+def test_the_fault_table_plays_any_agent_and_reports_the_shield(tmp_path):
+    import json
+    import subprocess
+
+    out = tmp_path / "faults.json"
+    subprocess.run([sys.executable, str(Path(__file__).resolve().parents[1] / "benchmarks" / "faults.py"),
+                    "--agent", "shielded:zero", "--episodes", "1", "--seed", str(SEEDS), "--only", "mass",
+                    "latency", "blackout", "--workers", "1", "--json", str(out)], check=True, capture_output=True)
+    table = json.loads(out.read_text())
+    assert table["agent"] == "shielded:zero"
+    rows = {(r["condition"], r["env"].split("-")[1]) for r in table["rows"]}
+    # the state rows of the table (the camera blackout is an rgbd row: left out for a state agent)
+    assert rows == {("mass x1.2", "Hover"), ("mass x1.2", "Align"), ("action latency 40 ms", "Hover"),
+                    ("action latency 40 ms", "Approach"), ("action latency 40 ms", "Align")}
+    assert all("shield_override_rate" in r and r["env_kwargs"]["obs_mode"] == "state" for r in table["rows"])
