@@ -19,7 +19,10 @@ action, rates, image size) carries over, not its training conditions
 (``terminate_on_success``, wind, noise, reward). The table gives per recipe: the success rate (mean +- sample
 std over seeds), the final end-effector error (median over seeds of each run's
 median, cm), the flower-contact rate (mean over seeds), the training wall time per
-run (s) and the training env steps per second (mean over runs). The JSON is
+run (s), the training env steps per second (mean over runs) and each seed's time to target
+(:data:`TARGETS`: the wall time from train.py's start until the scored model existed, its
+evaluations during training and any checkpoint selection counted, where that model meets the
+env's target on the report seeds; "not met" where it does not). The JSON is
 rewritten (atomically) after every run, so an interrupted benchmark keeps what it
 measured.
 """
@@ -58,6 +61,13 @@ CURRICULUM_SUFFIX = "_curriculum"
 #: The env arguments a policy depends on; evaluation keeps them from the training env_kwargs.
 INTERFACE_KWARGS = ("obs_mode", "action_mode", "control_rate", "physics_rate", "image_width", "image_height")
 REPORT_SEED = REPORT_SEEDS  # the first report seed: no training run or tuning uses it or later ones
+#: Time-to-target targets per env: (least success, largest final-error median (m), largest contact
+#: rate, most wall seconds from train.py's start to the scored model); None: not a condition.
+TARGETS: dict[str, tuple[float, float | None, float | None, float]] = {
+    "SkyGrip-Hover-v0": (0.99, 0.01, None, 180.0),
+    "SkyGrip-Align-v0": (0.90, 0.02, 0.02, 600.0),
+    "SkyGrip-Approach-v0": (0.90, None, 0.02, 900.0),
+}
 SUMMARY_KEYS = ("success_rate", "success_ci95", "ee_error_final_median_m", "ee_error_final_p90_m",
                 "time_to_success_median_s", "flower_contact_rate", "crash_rate", "sim_seconds",
                 "wall_seconds")
@@ -141,7 +151,13 @@ def run_facts(run: Path) -> dict[str, Any]:
         wall = (run / "model.zip").stat().st_mtime - (run / "args.yml").stat().st_mtime
     env_kwargs = config.get("env_kwargs") or args.get("env_kwargs") or {}
     kind = "selected" if model == selected else "best" if model == best else "final"
+    total = timing.get("total_wall_seconds")
+    ready = None  # s from train.py's start until the scored model existed (selection counted)
+    if total is not None and (run / "timing.yml").is_file():
+        began = (run / "timing.yml").stat().st_mtime - float(total)
+        ready = float(total) if kind != "best" else min(float(total), model.stat().st_mtime - began)
     return {"run": str(run), "model": kind, "model_path": str(model),
+            "total_wall_seconds": None if total is None else float(total), "model_ready_seconds": ready,
             "train_env_kwargs": env_kwargs,
             "env_kwargs": {k: v for k, v in env_kwargs.items() if k in INTERFACE_KWARGS},
             "env_steps": None if steps is None else int(steps),
@@ -165,6 +181,19 @@ def score(env_id: str, agent: str, episodes: int, env_kwargs: dict, workers: int
     return {**{k: summary[k] for k in SUMMARY_KEYS}, "episodes": summary["episodes"], "failed_seeds": failed}
 
 
+def time_to_target(env_id: str, result: dict) -> float | None:
+    """The run's time to target (s): when its scored model existed, if that model meets
+    :data:`TARGETS` on the report seeds; None if it does not (or the env has no target)."""
+    target = TARGETS.get(env_id)
+    if target is None or result.get("model_ready_seconds") is None:
+        return None
+    success, error, contacts, seconds = target
+    met = (result["success_rate"] >= success and (error is None or result["ee_error_final_median_m"] <= error)
+           and (contacts is None or result["flower_contact_rate"] <= contacts)
+           and result["model_ready_seconds"] <= seconds)
+    return result["model_ready_seconds"] if met else None
+
+
 def aggregate(runs: list[dict]) -> dict[str, Any]:
     """One table row from a recipe's runs: means, sample std and medians over seeds."""
     success = np.array([r["success_rate"] for r in runs])
@@ -182,7 +211,10 @@ def aggregate(runs: list[dict]) -> dict[str, Any]:
             "crash_rate_mean": mean_of("crash_rate"),
             "train_wall_seconds_mean": mean_of("train_wall_seconds"),
             "env_steps_per_second_mean": mean_of("env_steps_per_second"),
-            "env_steps_mean": mean_of("env_steps"), "models": sorted({r["model"] for r in runs})}
+            "env_steps_mean": mean_of("env_steps"), "models": sorted({r["model"] for r in runs}),
+            "model_ready_seconds_per_seed": [r.get("model_ready_seconds") for r in runs],
+            "time_to_target_per_seed": [r.get("time_to_target_seconds") for r in runs],
+            "target_met_every_seed": all(r.get("time_to_target_seconds") is not None for r in runs)}
 
 
 def _per_seed(rates: list | None) -> str:
@@ -195,7 +227,7 @@ def _per_seed(rates: list | None) -> str:
 def format_table(rows: list[dict]) -> str:
     """The markdown table of the aggregated rows (expert rows included)."""
     header = ("env", "algo", "seeds", "success (mean +- std)", "final err med", "contact", "train wall / run",
-              "env steps/s", "env steps", "model")
+              "env steps/s", "env steps", "model", "time to target per seed")
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
 
     def num(x, fmt):
@@ -210,7 +242,9 @@ def format_table(rows: list[dict]) -> str:
                  + _per_seed(r.get("flower_contact_rate_per_seed")),
                  "-" if expert else f"{num(r['train_wall_seconds_mean'], '.0f')} s",
                  "-" if expert else num(r["env_steps_per_second_mean"], ".0f"),
-                 "-" if expert else num(r["env_steps_mean"], ".0f"), "-" if expert else "/".join(r["models"])]
+                 "-" if expert else num(r["env_steps_mean"], ".0f"), "-" if expert else "/".join(r["models"]),
+                 "-" if expert else " / ".join("not met" if t is None else f"{t:.0f} s"
+                                               for t in r.get("time_to_target_per_seed", []))]
         lines.append("| " + " | ".join(str(c) for c in cells) + " |")
     return "\n".join(lines)
 
@@ -274,6 +308,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 agent = f"sb3:{split_recipe_algo(algo)[0]}:{facts['model_path']}"
                 result = {"algo": algo, "env": env_id, "seed": seed, **facts,
                           **score(env_id, agent, args.episodes, facts["env_kwargs"], args.workers)}
+                result["time_to_target_seconds"] = time_to_target(env_id, result)
                 runs.append(result)
                 report["runs"].append(result)
                 print(f"{algo} {env_id} seed {seed}: {100 * result['success_rate']:.1f}% success "
