@@ -1,6 +1,6 @@
 """Learning curves of train.py's runs: evaluation success rate vs env steps, one figure per env id.
 
-    python scripts/plot_curves.py RUNS_DIR [--out DIR] [--band minmax|std]
+    python scripts/plot_curves.py RUNS_DIR [--out DIR] [--band minmax|std] [--x steps|wall]
 
 Reads every ``RUNS_DIR/<algo>/<env>_<n>/evaluations.npz`` (written by the
 EvalCallback during training: ``timesteps``, and ``successes``, one row of 0/1 per
@@ -9,7 +9,10 @@ algorithm with another observation frame or budget are separate lines). A run's 
 success rate of each evaluation (the mean of its row) against env steps; each
 algorithm's line is the mean over its runs (seeds) on the env steps of its
 shortest run, with a shaded min-max band (``--band std``: mean +- one standard
-deviation). Writes ``<out>/<env_id>_success.png`` (default out: ``RUNS_DIR/plots``)
+deviation). ``--x wall`` puts the wall time since train.py's start on the x axis instead (each
+run's ``walltime.csv``, written by train.py: env steps and wall seconds at each evaluation; runs
+without one are skipped). Writes ``<out>/<env_id>_success.png`` (``_success_wall.png`` for
+``--x wall``; default out: ``RUNS_DIR/plots``)
 and prints the final success rate per algorithm and env (mean +- std over seeds of
 each run's last evaluation).
 
@@ -42,6 +45,7 @@ class Curve:
     run: Path
     timesteps: np.ndarray
     success: np.ndarray
+    wall: np.ndarray | None = None  # s since train.py's start at each evaluation (walltime.csv), if known
 
 
 def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
@@ -83,8 +87,22 @@ def load_runs(runs_dir: Path) -> tuple[list[Curve], list[str]]:
             skipped.append(f"{run}: no evaluations yet")
             continue
         curves.append(Curve(algo, env_id, None if seed is None else int(seed), run, timesteps[:n],
-                            successes[:n].reshape(n, -1).mean(axis=1)))
+                            successes[:n].reshape(n, -1).mean(axis=1), _wall_at(run, timesteps[:n])))
     return curves, skipped
+
+
+def _wall_at(run: Path, timesteps: np.ndarray) -> np.ndarray | None:
+    """Wall seconds since train.py's start at ``timesteps`` (interpolated in ``walltime.csv``), or None."""
+    path = run / "walltime.csv"
+    if not path.is_file():
+        return None
+    try:
+        table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    except ValueError as exc:
+        raise ConfigError(f"cannot read {path}: {exc}") from exc
+    if table.shape[0] == 0:
+        return None
+    return np.interp(timesteps, table[:, 0], table[:, 1])
 
 
 def _recipe_label(run: Path) -> str:
@@ -121,13 +139,16 @@ def group_curves(curves: list[Curve]) -> dict[str, dict[str, list[Curve]]]:
                   for algo, runs in sorted(algos.items())} for env, algos in sorted(groups.items())}
 
 
-def _aligned(runs: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
-    """The env steps of the shortest run and every run's success interpolated there (runs x steps)."""
-    grid = min((c.timesteps for c in runs), key=lambda t: t[-1])
-    return grid, np.stack([np.interp(grid, c.timesteps, c.success) for c in runs])
+def _aligned(runs: list[Curve], x: str = "steps") -> tuple[np.ndarray, np.ndarray]:
+    """The x values (env steps, or wall seconds) of the shortest run and every run's success
+    interpolated there (runs x points)."""
+    xs = [c.timesteps if x == "steps" else c.wall for c in runs]
+    grid = min(xs, key=lambda t: t[-1])
+    return grid, np.stack([np.interp(grid, xi, c.success) for xi, c in zip(xs, runs, strict=True)])
 
 
-def plot_env(env_id: str, algos: dict[str, list[Curve]], path: Path, band: str = "minmax") -> Path:
+def plot_env(env_id: str, algos: dict[str, list[Curve]], path: Path, band: str = "minmax",
+             x: str = "steps") -> Path:
     """Write the figure of one env: mean success per algorithm with a min-max (or +-std) band."""
     import matplotlib
 
@@ -137,7 +158,9 @@ def plot_env(env_id: str, algos: dict[str, list[Curve]], path: Path, band: str =
     fig, ax = plt.subplots(figsize=(7, 4.5))
     try:
         for algo, runs in algos.items():
-            grid, rates = _aligned(runs)
+            grid, rates = _aligned(runs, x)
+            if x == "wall":
+                grid = grid / 60.0
             mean = rates.mean(axis=0)
             if band == "std":
                 lo, hi = np.clip(mean - rates.std(axis=0), 0, 1), np.clip(mean + rates.std(axis=0), 0, 1)
@@ -146,7 +169,8 @@ def plot_env(env_id: str, algos: dict[str, list[Curve]], path: Path, band: str =
             n = len(runs)
             (line,) = ax.plot(grid, mean, label=f"{algo} ({n} seed{'s' if n != 1 else ''})")
             ax.fill_between(grid, lo, hi, color=line.get_color(), alpha=0.2, linewidth=0)
-        ax.set(xlabel="env steps", ylabel="success rate (evaluation episodes)", ylim=(-0.02, 1.02),
+        ax.set(xlabel="env steps" if x == "steps" else "wall time since train.py's start (min)",
+               ylabel="success rate (evaluation episodes)", ylim=(-0.02, 1.02),
                title=f"{env_id}: mean over seeds, {'min-max' if band != 'std' else '+-1 std'} band")
         ax.grid(alpha=0.3)
         # Below the axes: the recipes' labels are long, and inside they would hide the curves.
@@ -190,9 +214,14 @@ def main(argv: list[str] | None = None) -> list[dict]:
     p.add_argument("runs", type=Path, metavar="RUNS_DIR", help="train.py's --out folder (runs/)")
     p.add_argument("--out", type=Path, help="folder for the figures (default: RUNS_DIR/plots)")
     p.add_argument("--band", choices=("minmax", "std"), default="minmax", help="the shaded band over seeds")
+    p.add_argument("--x", choices=("steps", "wall"), default="steps",
+                   help="x axis: env steps, or wall time since train.py's start (walltime.csv)")
     args = p.parse_args(argv)
     with exit_on_error():
         curves, skipped = load_runs(args.runs)
+        if args.x == "wall":
+            skipped += [f"{c.run}: no walltime.csv (--x wall)" for c in curves if c.wall is None]
+            curves = [c for c in curves if c.wall is not None]
         for note in skipped:
             print(f"skipped {note}", file=sys.stderr)
         if not curves:
@@ -200,7 +229,8 @@ def main(argv: list[str] | None = None) -> list[dict]:
         groups = group_curves(curves)
         out = args.out or args.runs / "plots"
         for env_id, algos in groups.items():
-            print(f"wrote {plot_env(env_id, algos, out / f'{env_id}_success.png', args.band)}")
+            name = f"{env_id}_success{'_wall' if args.x == 'wall' else ''}.png"
+            print(f"wrote {plot_env(env_id, algos, out / name, args.band, args.x)}")
         rows = final_table(groups)
         print(format_final_table(rows))
     return rows

@@ -7,7 +7,8 @@ it holds, ~1.8 MB for the PPO recipes) and its ``vecnormalize.pkl`` into
 ``skygrip_agents/learning/policies/<env>/<algo>/`` with the run's
 ``config.yml`` and ``args.yml``, writes ``command.txt`` (the train.py command that
 made the run) and, with ``--result``, the evaluate.py summary as ``result.json``.
-``--rl`` makes it the env's ``pretrained:rl`` in ``skygrip_agents/learning/policies/index.yml``.
+``--rl`` makes it the env's ``pretrained:rl`` in ``skygrip_agents/learning/policies/index.yml``;
+``--name NAME`` ships it as ``pretrained:NAME`` (folder ``<env>/<NAME>/``, e.g. ``rl_robust``).
 A BC / DAgger / student run (``policy.pt``) ships its ``policy.pt`` with the same records;
 ``--hold-margin M`` (m, 0-0.05) sets the shipped copy's ``hold_margin`` (in ``policy.pt``, and
 in ``config.yml``, where an SB3 agent reads it; state-observation runs, not HER's): the agent
@@ -69,9 +70,11 @@ def train_command(args: dict) -> str:
 
 
 def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = None,
-         clearance_reflex: float | None = None, track_check: bool = False) -> Path:
+         clearance_reflex: float | None = None, track_check: bool = False, name: str | None = None) -> Path:
     args = yaml.safe_load((run / "args.yml").read_text())
     algo, env_id = str(args["algo"]), str(args["env"])
+    if name is not None and (not name.replace("_", "").isalnum() or name in ("rl", "index")):
+        raise ConfigError(f"--name={name!r} must be letters, digits and '_' (e.g. rl_robust), not 'rl'")
     has_pt = (run / "policy.pt").is_file()
     settings = load_policy(run / "policy.pt")[1] if has_pt else {}  # it loads
     if clearance_reflex is not None:
@@ -95,7 +98,7 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     values: dict = {key: float(value) for key, value in given.items() if value is not None}
     if track_check:
         values["track_check"] = True
-    out = POLICIES / env_id / algo
+    out = POLICIES / env_id / (name or algo)
     out.mkdir(parents=True, exist_ok=True)
     if has_pt:
         if values:
@@ -105,9 +108,9 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     else:
         algo_class(algo).load(run / "best_model.zip", device="cpu")  # it loads
         shutil.copyfile(run / "best_model.zip", out / "model.zip")
-    for name in ("config.yml", "args.yml", "vecnormalize.pkl"):
-        if (run / name).is_file() and (run / name).resolve() != (out / name).resolve():
-            shutil.copyfile(run / name, out / name)
+    for record in ("config.yml", "args.yml", "vecnormalize.pkl"):
+        if (run / record).is_file() and (run / record).resolve() != (out / record).resolve():
+            shutil.copyfile(run / record, out / record)
     command = train_command(args) + "\n"
     if values:
         config = yaml.safe_load((out / "config.yml").read_text()) if (out / "config.yml").is_file() else {}
@@ -121,7 +124,7 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     if rl:
         index_path = POLICIES / "index.yml"
         index = yaml.safe_load(index_path.read_text()) or {}
-        index[env_id] = {"rl": algo}
+        index[env_id] = {"rl": name or algo}
         header = "".join(line for line in index_path.read_text().splitlines(keepends=True)
                          if line.startswith("#") and "No policies" not in line)
         index_path.write_text(header + yaml.safe_dump(index))
@@ -133,6 +136,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("run", type=Path)
     p.add_argument("--rl", action="store_true", help="make it the env's pretrained:rl")
     p.add_argument("--result", type=Path, help="evaluate.py JSON of this model on the report seeds")
+    p.add_argument("--name", help="ship as pretrained:NAME (default: the run's algorithm), e.g. rl_robust")
     p.add_argument("--hold-margin", type=float, metavar="M",
                    help="m: the shipped BC / DAgger / student policy holds M out along the flower's normal")
     p.add_argument("--clearance-reflex", type=float, metavar="M",
@@ -143,7 +147,8 @@ def main(argv: list[str] | None = None) -> None:
     with common.exit_on_error():
         if not ((args.run / "best_model.zip").is_file() or (args.run / "policy.pt").is_file()):
             raise ConfigError(f"{args.run} has no best_model.zip or policy.pt")
-        out = ship(args.run, args.rl, args.result, args.hold_margin, args.clearance_reflex, args.track_check)
+        out = ship(args.run, args.rl, args.result, args.hold_margin, args.clearance_reflex, args.track_check,
+                   args.name)
         print(f"wrote {out}")
 
 

@@ -49,7 +49,7 @@ from skygrip_agents.mission import ClassicalExpert, MissionExpert, MissionSettin
 from skygrip_agents.outputs import save_outputs
 from skygrip_agents.registry import AGENT_KINDS, AgentSpec, check_agent_name, evaluate, make_agent
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 __all__ = [
     # agents and their settings
     "Agent", "ReportsMode", "ReportsOverrides", "ReportsTarget", "SB3Predict", "ExpertAgent", "ExpertSettings",

@@ -92,7 +92,7 @@ def __dir__() -> list[str]:
     return sorted(set(globals()) | set(__all__))
 
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 __all__ = [
     # ids and envs
     "ENV_IDS", "TASK_IDS", "MISSION_IDS", "register_envs", "supported_obs_modes", "SkyGripEnv", "HoverEnv",

@@ -42,6 +42,7 @@ def pair(env_id: str, kwargs: dict, frame: str = "world", fine: bool = False):
     ("SkyGrip-Approach-v0", {"terminate_on_success": False, "closing_reward": 20.0}, "heading", True),
     ("SkyGrip-Hover-v0", {"obs_mode": "goal"}, "world", False),
     ("SkyGrip-Pollinate-v0", {}, "world", False),
+    ("SkyGrip-Align-v0", {"randomize_faults": True}, "heading", False),  # a nested reset info ("faults")
 ])
 def test_steps_as_dummy_vec_env(env_id, kwargs, frame, fine):
     ours, theirs = pair(env_id, kwargs, frame, fine)
@@ -66,6 +67,8 @@ def test_steps_as_dummy_vec_env(env_id, kwargs, frame, fine):
                     assert infos[i][key]["r"] == pytest.approx(value["r"], rel=1e-5, abs=1e-4)
                 else:
                     _same(infos[i][key], value, f"step {t} env {i} info {key}")
+        for i in np.flatnonzero(dones):  # the next episode's reset info, as DummyVecEnv keeps it
+            _same(ours.unwrapped.reset_infos[i], theirs.reset_infos[i], f"step {t} env {i} reset info")
         ends += int(dones.sum())
         truncations += sum(bool(info.get("TimeLimit.truncated")) for info in infos)
     assert ends > 0

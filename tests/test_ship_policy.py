@@ -141,3 +141,24 @@ def test_a_student_ships_with_the_reflex_and_the_track_check(tmp_path, monkeypat
                 "settings": stateless}, run / "policy.pt")  # a stateless student: no track to check
     with pytest.raises(ConfigError, match="--track-check needs a student that keeps a track"):
         ship_policy.ship(run, rl=False, result=None, track_check=True)
+
+
+def test_name_ships_under_its_own_name_and_rl_points_there(tmp_path, monkeypatch):
+    import pytest
+    import yaml
+
+    from skygrip_agents.learning import train_dagger
+    from skygrip_env import ConfigError
+
+    policies = tmp_path / "policies"
+    policies.mkdir()
+    (policies / "index.yml").write_text("# index\n")
+    monkeypatch.setattr(ship_policy, "POLICIES", policies)
+    run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
+    (run / "args.yml").write_text(yaml.safe_dump({"algo": "dagger", "env": "SkyGrip-Hover-v0", "seed": 0}))
+    out = ship_policy.ship(run, rl=True, result=None, name="rl_robust")
+    assert out == policies / "SkyGrip-Hover-v0" / "rl_robust"
+    assert {p.name for p in out.iterdir()} >= {"policy.pt", "args.yml", "command.txt"}
+    assert yaml.safe_load((policies / "index.yml").read_text()) == {"SkyGrip-Hover-v0": {"rl": "rl_robust"}}
+    with pytest.raises(ConfigError, match="--name='rl'"):
+        ship_policy.ship(run, rl=False, result=None, name="rl")

@@ -55,10 +55,12 @@ def _stage(run: Path, model: Path, stats: Path | None, folder: Path) -> Path:
 
 
 def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, workers: int = 1,
-                      env_id: str | None = None, progress: bool = False) -> dict[str, Any]:
+                      env_id: str | None = None, progress: bool = False,
+                      env_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """Score every candidate of ``run`` (a train.py SB3 run folder) on seeds ``seed`` ..
-    ``seed + episodes - 1`` of its env (default settings), copy the best to ``RUN/selected/``
-    and return the record written there as ``selection.json``."""
+    ``seed + episodes - 1`` of its env (default settings, updated with ``env_kwargs``: e.g. a
+    robust recipe's ``randomize_faults``), copy the best to ``RUN/selected/`` and return the
+    record written there as ``selection.json``."""
     run = Path(run)
     if not run.is_dir():
         raise ConfigError(f"run {run}: no such folder")
@@ -82,7 +84,8 @@ def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, wo
         for name, model, stats in found:
             path = _stage(run, model, stats, Path(tmp) / name)
             player = SB3Model(str(path), name=f"sb3:{path}")
-            summary = run_episodes(env_id, player, episodes, seed, workers=workers, progress=progress).summary()
+            summary = run_episodes(env_id, player, episodes, seed, env_kwargs or None, workers=workers,
+                                   progress=progress).summary()
             success, contact = float(summary["success_rate"]), float(summary["flower_contact_rate"])
             scored.append({"name": name, "model": str(model.relative_to(run)), "success_rate": success,
                            "flower_contact_rate": contact, "score": success - contact,
@@ -95,7 +98,7 @@ def select_checkpoint(run: Path | str, episodes: int = 100, seed: int = 7000, wo
     if out.exists():
         shutil.rmtree(out)
     _stage(run, model, stats, out)
-    record = {"env": env_id, "seed": seed, "episodes": episodes,
+    record = {"env": env_id, "seed": seed, "episodes": episodes, "env_kwargs": dict(env_kwargs or {}),
               "rule": "max success_rate - flower_contact_rate", "selected": chosen["name"],
               "candidates": scored}
     write_json(out / "selection.json", record)

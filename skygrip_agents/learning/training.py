@@ -220,7 +220,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     eval_env.close()
     if selection:
         select_checkpoint(run, selection["episodes"], selection["seed"], workers=default_workers(),
-                          env_id=env_id)
+                          env_id=env_id, env_kwargs=selection["env_kwargs"])
     timing["total_wall_seconds"] = round(time.perf_counter() - began, 1)  # train.py's whole call, selection in
     (run / "timing.yml").write_text(yaml.safe_dump(timing))
     return run
@@ -247,21 +247,26 @@ def _training_envs(vec_env: str, env_id: str, n_envs: int, seed: int, env_kwargs
 
 
 def _selection_of(params: dict[str, Any]) -> dict[str, int] | None:
-    """The recipe's ``select_checkpoint`` (``{episodes, seed}``, defaults 100 and 7000), or None."""
+    """The recipe's ``select_checkpoint`` (``{episodes, seed, env_kwargs}``, defaults 100, 7000 and the
+    env's defaults: the conditions the candidates are scored in), or None."""
     value = params.get("select_checkpoint")
     if value is None or value is False:
         return None
     if value is True:
         value = {}
-    if not isinstance(value, dict) or set(value) - {"episodes", "seed"}:
-        raise ConfigError(f"select_checkpoint={value!r} must be true or a mapping of episodes and seed")
+    if not isinstance(value, dict) or set(value) - {"episodes", "seed", "env_kwargs"}:
+        raise ConfigError(f"select_checkpoint={value!r} must be true or a mapping of episodes, seed and "
+                          "env_kwargs")
     episodes, seed = value.get("episodes", 100), value.get("seed", 7000)
     if not isinstance(episodes, int) or isinstance(episodes, bool) or episodes < 1:
         raise ConfigError(f"select_checkpoint.episodes={episodes!r} must be an integer >= 1")
     if not isinstance(seed, int) or isinstance(seed, bool):
         raise ConfigError(f"select_checkpoint.seed={seed!r} must be an integer")
     check_development_seeds(seed, episodes)
-    return {"episodes": episodes, "seed": seed}
+    env_kwargs = value.get("env_kwargs") or {}
+    if not isinstance(env_kwargs, dict):
+        raise ConfigError(f"select_checkpoint.env_kwargs={env_kwargs!r} must be a mapping of env arguments")
+    return {"episodes": episodes, "seed": seed, "env_kwargs": env_kwargs}
 
 
 def _has_tensorboard() -> bool:

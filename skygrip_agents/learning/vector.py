@@ -37,8 +37,11 @@ def _rows(infos: dict, n: int) -> list[dict]:
         if key.startswith("_") or key in ("final_obs", "final_info"):
             continue
         mask = infos.get(f"_{key}")
-        column = value.tolist() if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype != object \
-            else list(value)
+        if isinstance(value, dict):  # a nested info (the reset's "faults"): one dict per env
+            column = _rows(value, n)
+        else:
+            column = value.tolist() if isinstance(value, np.ndarray) and value.ndim == 1 and value.dtype != object \
+                else list(value)
         if mask is None or mask.all():
             keys.append(key)
             columns.append(column)

@@ -21,7 +21,9 @@ default:
   eval_freq: 100000
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-1.0)"
 SkyGrip-Hover-v0:
-  total_timesteps: 400000
+  # twice the epochs and 600k steps: at 400k and 5 epochs the hold was 1.5-3.1 cm
+  total_timesteps: 600000
+  n_epochs: 10
   # whole episodes: the dense reward then pays for holding, not for reaching the ball once
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:

@@ -20,14 +20,17 @@ SkyGrip-Hover-v0:
 SkyGrip-Align-v0:
   total_timesteps: 300000
   obs_frame: heading
-  # four envs, one gradient step per four transitions: one per transition ran at 30 env steps/s
-  n_envs: 4
+  # one gradient step per four transitions (one per transition ran at 30 env steps/s): 16 batched
+  # envs and 4 gradient steps per vector step, so the physics steps 16 envs at once between updates
+  n_envs: 16
+  gradient_steps: 4
   learning_starts: 10000
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Approach-v0:
   total_timesteps: 400000
   obs_frame: heading
-  n_envs: 4
+  n_envs: 16
+  gradient_steps: 4
   learning_starts: 10000
   fine_features: true
   # the same dense reward as the PPO recipe

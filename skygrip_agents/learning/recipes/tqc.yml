@@ -20,9 +20,9 @@ SkyGrip-Hover-v0:
 SkyGrip-Align-v0:
   total_timesteps: 300000
   obs_frame: heading
-  # as SAC's Align recipe: four envs, one gradient step per four transitions
-  n_envs: 4
+  # as SAC's Align recipe: 16 batched envs, one gradient step per four transitions
+  n_envs: 16
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 4
   learning_starts: 10000
   env_kwargs: {terminate_on_success: false}

@@ -1,15 +1,17 @@
-batch_size: 512
+batch_size: 1024
 clip_range: 0.2
 ent_coef: 0.0
 env_kwargs:
   terminate_on_success: false
+eval_freq: 100000
 gae_lambda: 0.95
 gamma: 0.99
 learning_rate: 0.0003
-n_envs: 8
+n_envs: 64
 n_epochs: 10
-n_steps: 256
+n_steps: 64
 normalize: true
 policy: MlpPolicy
-policy_kwargs: dict(net_arch=dict(pi=[256, 256], vf=[256, 256]), log_std_init=-1.0)
-total_timesteps: 400000
+policy_kwargs: dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-1.0)
+torch_threads: 2
+total_timesteps: 600000
