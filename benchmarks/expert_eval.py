@@ -14,11 +14,15 @@ The expert is evaluate.py's (:func:`build_expert`: the task preset, with only
 from __future__ import annotations
 
 import os
+import sys
 import time
 from pathlib import Path
 
 for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")
+    # Imported by a process that already loaded numba (the tests): its thread count is set; changing
+    # NUMBA_NUM_THREADS now makes numba's next compilation refuse it once its threads are running.
+    if _var != "NUMBA_NUM_THREADS" or "numba" not in sys.modules:
+        os.environ.setdefault(_var, "1")
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import dataclasses  # noqa: E402

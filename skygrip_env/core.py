@@ -23,8 +23,8 @@ from skygrip_env.camera import DepthCamera
 from skygrip_env.config import ACTION_MODES, OBS_MODES, RENDER_MODES  # noqa: F401  (re-exported)
 from skygrip_env.episode import EpisodeStart, FlowerPose
 from skygrip_env.errors import ActionError, check_range
-from skygrip_env.fault_randomization import FaultRandomization, check_randomize_faults
-from skygrip_env.faults import Faults, FaultSettings
+from skygrip_env.fault_randomization import check_randomize_faults
+from skygrip_env.faults import FaultRandomization, Faults, FaultSettings
 from skygrip_env.geometry import head_clearance, yaw_of_quat
 from skygrip_env.observation import ACTION_DIM, StateObserver, state_bounds
 from skygrip_env.rendering import Renderer

@@ -38,9 +38,8 @@ from typing import Any
 import numpy as np
 
 from skygrip_env.errors import ConfigError, check_range
-from skygrip_env.faults import FaultSettings
 
-__all__ = ["DEFAULT_DISTRIBUTION", "FAULT_GROUPS", "FaultDistribution", "FaultRandomization", "check_randomize_faults"]
+__all__ = ["DEFAULT_DISTRIBUTION", "FAULT_GROUPS", "FaultDistribution", "check_randomize_faults"]
 
 #: group -> its keys, in draw order.
 FAULT_GROUPS: dict[str, tuple[str, ...]] = {
@@ -136,25 +135,3 @@ def check_randomize_faults(name: str, value: Any) -> FaultDistribution | None:
             ranges.append((key, low, high))
     return FaultDistribution(probability, tuple(ranges))
 
-
-class FaultRandomization:
-    """The env's part (a mixin of :class:`~skygrip_env.core.SkyGripEnv`): each reset's draw put in force."""
-
-    def _draw_faults(self) -> dict[str, Any] | None:
-        """With ``randomize_faults`` on, this episode's fault set (drawn from ``np_random``) put in
-        force, the groups that are off at the env's own arguments; None when it is off."""
-        if self._fault_distribution is None:
-            return None
-        drawn = self._fault_distribution.draw(self.np_random)
-        base = self.faults
-        self._wind.speed = drawn.get("wind_speed", self.wind_speed)
-        self._wind.gust_std = drawn.get("gust_std", self.gust_std)
-        translation, rotation = base.camera_pose_error
-        self._faults.configure(FaultSettings(
-            drawn.get("rotor_efficiency", base.rotor_efficiency), drawn.get("rotor_fault_time", base.rotor_fault_time),
-            drawn.get("action_latency", base.action_latency), drawn.get("mass_scale", base.mass_scale),
-            drawn.get("camera_blackout", base.camera_blackout),
-            (drawn.get("camera_translation", translation), drawn.get("camera_rotation", rotation)),
-            drawn.get("image_noise_std", base.image_noise_std)))
-        self._camera.depth_missing_prob = drawn.get("depth_missing_prob", self.depth_missing_prob)
-        return drawn

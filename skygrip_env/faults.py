@@ -23,6 +23,7 @@ from __future__ import annotations
 import collections
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -141,3 +142,27 @@ class Faults:
                  (int(round(c + du / 2)), int(round(c - dv / 2))), 1.0, 1)
         kernel /= max(kernel.sum(), 1e-6)
         return cv2.filter2D(rgb, -1, kernel, borderType=cv2.BORDER_REPLICATE)
+
+
+class FaultRandomization:
+    """Fault randomization's part of the env (a mixin of :class:`~skygrip_env.core.SkyGripEnv`): each
+    reset's draw (:mod:`skygrip_env.fault_randomization`) put in force."""
+
+    def _draw_faults(self) -> dict[str, Any] | None:
+        """With ``randomize_faults`` on, this episode's fault set (drawn from ``np_random``) put in
+        force, the groups that are off at the env's own arguments; None when it is off."""
+        if self._fault_distribution is None:
+            return None
+        drawn = self._fault_distribution.draw(self.np_random)
+        base = self.faults
+        self._wind.speed = drawn.get("wind_speed", self.wind_speed)
+        self._wind.gust_std = drawn.get("gust_std", self.gust_std)
+        translation, rotation = base.camera_pose_error
+        self._faults.configure(FaultSettings(
+            drawn.get("rotor_efficiency", base.rotor_efficiency), drawn.get("rotor_fault_time", base.rotor_fault_time),
+            drawn.get("action_latency", base.action_latency), drawn.get("mass_scale", base.mass_scale),
+            drawn.get("camera_blackout", base.camera_blackout),
+            (drawn.get("camera_translation", translation), drawn.get("camera_rotation", rotation)),
+            drawn.get("image_noise_std", base.image_noise_std)))
+        self._camera.depth_missing_prob = drawn.get("depth_missing_prob", self.depth_missing_prob)
+        return drawn

@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_hyperparams_merge_default_and_env_section():
     params = load_hyperparams("ppo", "SkyGrip-Hover-v0")
-    assert params["total_timesteps"] == 400_000  # env override
+    assert params["total_timesteps"] == 600_000  # env override
     assert params["env_kwargs"] == {"terminate_on_success": False}  # the recipe's env arguments
     assert params["n_steps"] == 64  # from default
     assert params["eval_freq"] == 100_000  # a run key from default
