@@ -120,7 +120,6 @@ class ShieldedAgent(SB3Predict):
         self._reflex = RecoverReflex(dataclasses.replace(e, escape_accel=max(e.escape_accel, 1.0)))
         self._perception = Perception(detector=e.perception, image_size=image_size) if obs_mode == "rgbd" \
             else None
-        self.stateless = False
         self.reset()
 
     # ------------------------------------------------------------------ API
@@ -183,8 +182,7 @@ class ShieldedAgent(SB3Predict):
         self._engaged = engaged
         if not engaged:
             self._held_arm = None
-        if self._engaged:
-            start = self._plan_start(x, thrust, force)
+        else:
             u = self._reflex.climb_command(start, self._climb_left(target, ee), target, ee,
                                            self._braking_force(start, target, force))
             if self._held_arm is None:  # the arm holds the pose the check assumed (no swing: the
