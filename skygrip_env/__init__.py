@@ -36,6 +36,8 @@ from skygrip_env.errors import (
     check_int,
     check_range,
 )
+from skygrip_env.fault_randomization import DEFAULT_DISTRIBUTION as FAULT_DISTRIBUTION
+from skygrip_env.fault_randomization import FAULT_GROUPS
 from skygrip_env.frames import (
     FINE_FEATURES,
     OBS_FRAMES,
@@ -103,6 +105,8 @@ __all__ = [
     "OBS_MODES", "ACTION_MODES", "HOVER_TARGET", "HOVER_NORMAL",
     # errors and the validators every part uses
     "SkyGripError", "ConfigError", "ActionError", "check_range", "check_choice", "check_int", "check_bool",
+    # randomize_faults: the fault groups and the default distribution
+    "FAULT_GROUPS", "FAULT_DISTRIBUTION",
     # figures of the robot and the farm
     "robot_spec", "scene", "farm_layout",
     # observation layouts (the one-flower tasks; the mission's flower slots)

@@ -7,8 +7,7 @@ import numpy as np
 import pytest
 
 import skygrip_env  # noqa: F401  (registers the ids)
-from skygrip_env import ConfigError
-from skygrip_env.fault_randomization import DEFAULT_DISTRIBUTION, FAULT_GROUPS
+from skygrip_env import FAULT_DISTRIBUTION, FAULT_GROUPS, ConfigError
 
 ENV = "SkyGrip-Align-v0"
 
@@ -55,7 +54,7 @@ def test_draws_cover_every_group_within_their_ranges():
         drawn = env.reset(seed=seed)[1]["faults"]
         seen |= set(drawn)
         for key, value in drawn.items():
-            low, high = DEFAULT_DISTRIBUTION[key]
+            low, high = FAULT_DISTRIBUTION[key]
             values = [v for v in value if v != 1.0] if key == "rotor_efficiency" else [value]
             assert len(values) <= 1 or key != "rotor_efficiency"
             assert all(low <= v <= high for v in values), (key, value)
