@@ -28,7 +28,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
@@ -40,6 +39,7 @@ from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize  # noqa: E402
 
 import skygrip_env  # noqa: E402
+from skygrip_agents.common import write_json  # noqa: E402
 from skygrip_agents.learning import build_model, load_hyperparams, make_training_env  # noqa: E402
 from skygrip_env import wrap_observations  # noqa: E402
 
@@ -146,8 +146,7 @@ def main(argv: list[str] | None = None) -> dict:
            "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                        "python": platform.python_version(), "torch": torch.__version__},
            "seconds": round(time.perf_counter() - began, 1)}
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(out, indent=2))
+    write_json(args.json, out)
     print(f"wrote {args.json}")
     return out
 

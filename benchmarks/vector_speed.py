@@ -23,7 +23,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import platform  # noqa: E402
 import statistics  # noqa: E402
 import time  # noqa: E402
@@ -34,6 +33,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
+from skygrip_agents.common import write_json  # noqa: E402
 from skygrip_env import robot_spec as spec  # noqa: E402
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -186,8 +186,7 @@ def main(argv: list[str] | None = None) -> dict:
         row["ratios"] = ratios
         cells += ["-" if v is None else f"{v:.2f}x" for v in ratios.values()]
         print("| " + " | ".join(str(c) for c in cells) + " |")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=2))
+    write_json(args.json, report)
     print(f"wrote {args.json} ({report['wall_seconds']:.0f} s)")
     return report
 
