@@ -14,7 +14,7 @@ import pytest
 import yaml
 
 from skygrip_agents import evaluate
-from skygrip_agents.learning import SB3Agent, load_hyperparams, parse_policy_kwargs, train
+from skygrip_agents.learning import SB3Agent, load_hyperparams, parse_policy_kwargs, parse_schedule, train
 from skygrip_env import ConfigError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -23,11 +23,21 @@ ROOT = Path(__file__).resolve().parents[1]
 def test_hyperparams_merge_default_and_env_section():
     params = load_hyperparams("ppo", "SkyGrip-Hover-v0")
     assert params["total_timesteps"] == 600_000  # env override
+    assert params["learning_rate"] == "lin_5e-4"  # a schedule, parsed when the model is built
     assert params["env_kwargs"] == {"terminate_on_success": False}  # the recipe's env arguments
     assert params["n_steps"] == 64  # from default
     assert params["eval_freq"] == 100_000  # a run key from default
     assert parse_policy_kwargs("dict(net_arch=dict(pi=[8], vf=[8]), log_std_init=-1.0)") == {
         "net_arch": {"pi": [8], "vf": [8]}, "log_std_init": -1.0}
+
+
+def test_linear_schedules_fall_to_zero_and_bad_ones_name_the_key():
+    schedule = parse_schedule("learning_rate", "lin_5e-4")
+    assert [schedule(p) for p in (1.0, 0.5, 0.0)] == [5e-4, 2.5e-4, 0.0]  # SB3's progress remaining
+    assert parse_schedule("clip_range", 0.2) == 0.2 and parse_schedule("policy", "lin_1") == "lin_1"
+    for bad in ("lin_", "lin_x", "lin_-1", "cos_3e-4", "3e-4"):
+        with pytest.raises(ConfigError, match=r"learning_rate=.*lin_X"):
+            parse_schedule("learning_rate", bad)
 
 
 ENV = "SkyGrip-Hover-v0"
@@ -95,6 +105,7 @@ def test_ppo_run_folder_and_evaluation(tmp_path):
     env = gym.make(ENV)
     final = PPO.load(run / "model.zip", device="cpu")
     assert final.num_timesteps == 512
+    assert final.lr_schedule(1.0) == pytest.approx(5e-4) and final.lr_schedule(0.5) == pytest.approx(2.5e-4)
     assert final.observation_space == env.observation_space and final.action_space == env.action_space
     obs, _ = env.reset(seed=0)
     assert env.action_space.contains(final.predict(obs, deterministic=True)[0].astype(np.float32))

@@ -43,7 +43,14 @@ from skygrip_agents.learning.pretrained import (
     policy_dir,
     read_index,
 )
-from skygrip_agents.learning.recipes import RECIPES, RUN_KEYS, load_hyperparams, parse_policy_kwargs, recipe_path
+from skygrip_agents.learning.recipes import (
+    RECIPES,
+    RUN_KEYS,
+    load_hyperparams,
+    parse_policy_kwargs,
+    parse_schedule,
+    recipe_path,
+)
 from skygrip_agents.learning.runs import checkpoints, latest_checkpoint, next_run_dir, write_records
 from skygrip_agents.learning.sb3 import ALGOS, SB3Agent, SB3Model, algo_class
 from skygrip_agents.learning.selection import candidates, select_checkpoint
@@ -72,7 +79,8 @@ __all__ = [
     "CNNPolicy", "DaggerSettings", "FitSettings", "MLPPolicy", "PolicyInputs", "SB3Agent", "SB3Model",
     "TorchPolicyAgent", "aim_short", "algo_class", "available", "candidates", "check_controller", "checkpoints",
     "collect_demos", "fit", "latest_checkpoint", "load_demos", "load_hyperparams", "load_policy", "next_run_dir",
-    "parse_policy_kwargs", "policy_agent", "policy_algo", "policy_dir", "policy_record", "prepare_states",
+    "parse_policy_kwargs", "parse_schedule", "policy_agent", "policy_algo", "policy_dir", "policy_record",
+    "prepare_states",
     "pretrained", "pretrained_agent", "read_index", "recipe_path", "require_minari", "require_torch", "save_policy",
     "select_checkpoint", "set_hold_margin", "set_settings", "train_bc", "train_dagger", "write_records",
 ]

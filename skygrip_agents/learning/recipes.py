@@ -16,7 +16,8 @@ from typing import Any
 
 from skygrip_env import ConfigError
 
-__all__ = ["RECIPES", "RUN_KEYS", "load_hyperparams", "parse_policy_kwargs", "recipe_path"]
+__all__ = ["RECIPES", "RUN_KEYS", "SCHEDULE_KEYS", "load_hyperparams", "parse_policy_kwargs", "parse_schedule",
+           "recipe_path"]
 
 #: The packaged recipes folder (a Traversable: a folder on disk, or inside a zip).
 RECIPES = resources.files("skygrip_agents.learning") / "recipes"
@@ -24,6 +25,39 @@ RECIPES = resources.files("skygrip_agents.learning") / "recipes"
 RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
             "obs_frame", "fine_features", "select_checkpoint", "curriculum", "torch_threads",
             "eval_freq")
+
+
+#: The stable-baselines3 arguments that take a schedule: ``lin_X`` in a recipe falls linearly from X to 0.
+SCHEDULE_KEYS = ("learning_rate", "clip_range")
+
+
+def parse_schedule(key: str, value: Any) -> Any:
+    """``value`` of the hyperparameter ``key``; ``"lin_X"`` (rl-baselines3-zoo's spelling) becomes a
+    schedule of SB3's remaining progress (1 at the start, 0 at the end): ``progress * X``."""
+    if not isinstance(value, str) or key not in SCHEDULE_KEYS:
+        return value
+    head, sep, number = value.partition("_")
+    try:
+        start = float(number) if head == "lin" and sep else None
+    except ValueError:
+        start = None
+    if start is None or not start > 0:
+        raise ConfigError(f"{key}={value!r} in the hyperparameters: expected a number or lin_X with X > 0 "
+                          f"(e.g. lin_3e-4, falling linearly to 0)")
+    return _Linear(start)
+
+
+class _Linear:
+    """A linear schedule from ``start`` (progress 1) to 0 (progress 0); picklable, unlike a lambda."""
+
+    def __init__(self, start: float) -> None:
+        self.start = start
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.start
+
+    def __repr__(self) -> str:
+        return f"lin_{self.start:g}"
 
 
 def recipe_path(algo: str) -> Any:

@@ -44,7 +44,7 @@ from skygrip_agents.learning.callbacks import (
     WallClock,
     check_curriculum,
 )
-from skygrip_agents.learning.recipes import RUN_KEYS, load_hyperparams, parse_policy_kwargs
+from skygrip_agents.learning.recipes import RUN_KEYS, load_hyperparams, parse_policy_kwargs, parse_schedule
 from skygrip_agents.learning.runs import latest_checkpoint, next_run_dir, write_records
 from skygrip_agents.learning.sb3 import ALGOS, algo_class
 from skygrip_agents.learning.selection import select_checkpoint
@@ -59,7 +59,7 @@ EVAL_SEED_OFFSET = 10_000  # evaluation during training: seeds from seed + EVAL_
 def build_model(algo: str, env, params: dict[str, Any], seed: int, her: bool, verbose: int = 1,
                 tensorboard_log: str | None = None):
     """The stable-baselines3 model for ``params`` (run keys such as ``n_envs`` left out)."""
-    kwargs = {k: v for k, v in params.items() if k not in RUN_KEYS}
+    kwargs = {k: parse_schedule(k, v) for k, v in params.items() if k not in RUN_KEYS}
     if isinstance(kwargs.get("policy_kwargs"), str):
         kwargs["policy_kwargs"] = parse_policy_kwargs(kwargs["policy_kwargs"])
     policy = params.get("policy", "MlpPolicy")

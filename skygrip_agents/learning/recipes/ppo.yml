@@ -21,9 +21,12 @@ default:
   eval_freq: 100000
   policy_kwargs: "dict(net_arch=dict(pi=[128, 128], vf=[128, 128]), log_std_init=-1.0)"
 SkyGrip-Hover-v0:
-  # twice the epochs and 600k steps: at 400k and 5 epochs the hold was 1.5-3.1 cm
+  # twice the epochs and a learning rate falling from 5e-4 to 0: at 400k steps, 5 epochs and a constant
+  # 3e-4 the hold was 1.5-3.1 cm; 10 epochs took 600k steps to 0.5 cm; with the falling rate 400k held
+  # 0.8-1.1 cm (development seeds), 600k keeps both and the falling rate
   total_timesteps: 600000
   n_epochs: 10
+  learning_rate: lin_5e-4
   # whole episodes: the dense reward then pays for holding, not for reaching the ball once
   env_kwargs: {terminate_on_success: false}
 SkyGrip-Align-v0:
