@@ -50,7 +50,7 @@ from skygrip_agents.common import (
     positive_int,
     write_json,  # noqa: E402
 )
-from skygrip_agents.learning.sb3 import algo_class  # noqa: E402
+from skygrip_agents.learning import algo_class  # noqa: E402
 from skygrip_env import ConfigError, check_obs_frame, wrap_observations  # noqa: E402
 
 SCALARS = ("train/ent_coef", "train/critic_loss", "train/actor_loss", "eval/mean_reward", "eval/success_rate",
