@@ -4,7 +4,8 @@
 installed SkyGrip finds them) maps ``default`` and env ids to stable-baselines3 arguments
 and the run's own keys (:data:`RUN_KEYS`: ``n_envs``, ``total_timesteps``, ``normalize``,
 ``env_kwargs``, ``obs_frame``, ``fine_features``, ``select_checkpoint``, ``curriculum``, ...);
-:func:`load_hyperparams` merges ``default``, then the id's section.
+:func:`load_hyperparams` merges ``default``, then the id's section; ``learning_rate`` and
+``clip_range`` may be ``lin_X`` (:func:`parse_schedule`: from X at the start to 0 at the end).
 """
 
 from __future__ import annotations
