@@ -40,6 +40,15 @@ def test_linear_schedules_fall_to_zero_and_bad_ones_name_the_key():
             parse_schedule("learning_rate", bad)
 
 
+def test_a_bad_schedule_in_a_recipe_fails_before_training(tmp_path):
+    hp = tmp_path / "ppo.yml"
+    hp.write_text(yaml.safe_dump({"default": {"n_envs": 2, "n_steps": 16, "batch_size": 16,
+                                              "learning_rate": "lin_fast"}}))
+    with pytest.raises(ConfigError, match="learning_rate='lin_fast'"):
+        train("ppo", ENV, hyperparams=hp, timesteps=64, out=tmp_path / "runs", progress=False)
+    assert not (tmp_path / "runs").exists()  # refused before a run folder was made
+
+
 ENV = "SkyGrip-Hover-v0"
 TINY = ["--algo", "ppo", "--env", ENV, "--timesteps", "512", "--n-envs", "2", "--eval-freq", "256",
         "--eval-episodes", "1"]

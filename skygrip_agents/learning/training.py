@@ -138,6 +138,8 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if isinstance(eval_freq, bool) or not isinstance(eval_freq, int) or eval_freq < 1:
         raise ConfigError(f"eval_freq={eval_freq!r} must be an integer >= 1 (env steps)")
     selection = _selection_of(params)  # checked before any env starts
+    for key, value in params.items():
+        parse_schedule(key, value)  # a bad lin_X schedule too
     curriculum = check_curriculum(params.get("curriculum"))
     if curriculum and "start_spread" in env_kwargs:
         raise ConfigError("a recipe with a curriculum sets start_spread itself; drop start_spread="
