@@ -63,6 +63,11 @@ def test_cli_prints_the_candidates(run, capsys):
     assert f"{record['selected']}" in out and "<- selected" in out
     with pytest.raises(SystemExit, match="error: .*development seeds"):
         module.main([str(run), "--episodes", "2", "--seed", "200000", "--no-progress"])
+    windy = module.main([str(run), "--episodes", "2", "--workers", "1", "--no-progress",
+                         "--env-kwargs", "wind_speed=2.0"])
+    assert windy["env_kwargs"] == {"wind_speed": 2.0}
+    with pytest.raises(SystemExit, match="error: .*wind_speed"):
+        module.main([str(run), "--episodes", "2", "--workers", "1", "--no-progress", "--env-kwargs", "wind_speed=-1"])
 
 
 def _recipe(tmp_path, select) -> Path:
