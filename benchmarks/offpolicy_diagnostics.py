@@ -33,7 +33,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import re  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -50,7 +49,7 @@ from skygrip_agents.common import (
     positive_int,
     write_json,  # noqa: E402
 )
-from skygrip_agents.learning import algo_class  # noqa: E402
+from skygrip_agents.learning import algo_class, checkpoints  # noqa: E402
 from skygrip_env import ConfigError, check_obs_frame, wrap_observations  # noqa: E402
 
 SCALARS = ("train/ent_coef", "train/critic_loss", "train/actor_loss", "eval/mean_reward", "eval/success_rate",
@@ -58,15 +57,9 @@ SCALARS = ("train/ent_coef", "train/critic_loss", "train/actor_loss", "eval/mean
 TAIL_WEIGHT = 0.01  # a step's return is kept when the cut-off tail weighs at most this (gamma ** steps left)
 
 
-def checkpoints(run: Path) -> list[tuple[str, Path]]:
+def run_models(run: Path) -> list[tuple[str, Path]]:
     """The run's checkpoints as (env steps, path), in step order, then ``("final", model.zip)``."""
-    found = []
-    for path in (run / "checkpoints").glob("rl_model_*_steps.zip"):
-        match = re.fullmatch(r"rl_model_(\d+)_steps\.zip", path.name)
-        if match:
-            found.append((int(match.group(1)), path))
-    found.sort()
-    labelled = [(str(steps), path) for steps, path in found]
+    labelled = [(str(steps), path) for steps, path, _ in checkpoints(run)]
     if (run / "model.zip").is_file():
         labelled.append(("final", run / "model.zip"))
     return labelled
@@ -194,7 +187,7 @@ def main(argv: list[str] | None = None) -> None:
         for run in args.runs:
             env, algo = training_env(run)
             entry = {"algo": algo, "gamma": None, "checkpoints": {}, "tensorboard": scalars(run)}
-            for steps, path in checkpoints(run):
+            for steps, path in run_models(run):
                 model = algo_class(algo).load(path, device="cpu")
                 entry["gamma"] = gamma = float(model.gamma)  # the model's own (the recipe may leave SB3's default)
                 result = diagnose_checkpoint(model, env, args.episodes, args.seed, gamma)

@@ -45,20 +45,9 @@ def parse_schedule(key: str, value: Any) -> Any:
     if start is None or not start > 0:
         raise ConfigError(f"{key}={value!r} in the hyperparameters: expected a number or lin_X with X > 0 "
                           f"(e.g. lin_3e-4, falling linearly to 0)")
-    return _Linear(start)
+    from stable_baselines3.common.utils import LinearSchedule  # the train extra
 
-
-class _Linear:
-    """A linear schedule from ``start`` (progress 1) to 0 (progress 0); picklable, unlike a lambda."""
-
-    def __init__(self, start: float) -> None:
-        self.start = start
-
-    def __call__(self, progress_remaining: float) -> float:
-        return progress_remaining * self.start
-
-    def __repr__(self) -> str:
-        return f"lin_{self.start:g}"
+    return LinearSchedule(start, 0.0, 1.0)  # picklable, unlike a lambda
 
 
 def recipe_path(algo: str) -> Any:
