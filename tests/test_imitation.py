@@ -233,3 +233,58 @@ def test_a_held_policy_hovers_its_margin_further_out(tmp_path):
         assert info["is_success"], margin
         out[margin] = np.median(along[-50:])
     assert 0.02 <= out[0.03] - out[0.0] <= 0.04, out
+
+
+def test_stack_history_repeats_the_first_observation_then_slides():
+    from skygrip_agents.learning import stack_history
+
+    episode = np.arange(4 * 3, dtype=np.float32).reshape(4, 3)
+    stacked = stack_history(episode, 2)
+    assert stacked.shape == (4, 3, 3)
+    np.testing.assert_array_equal(stacked[0], episode[[0, 0, 0]])
+    np.testing.assert_array_equal(stacked[1], episode[[0, 0, 1]])
+    np.testing.assert_array_equal(stacked[3], episode[[1, 2, 3]])
+    np.testing.assert_array_equal(stack_history(episode, 0)[:, 0], episode)
+
+
+def test_a_history_policy_reads_the_past_observations_it_was_fitted_on(tmp_path):
+    """``history=2``: the input is three prepared frames, oldest first; the agent keeps the
+    episode's observations and ``reset`` forgets them, so the same episode acts the same twice."""
+    from skygrip_agents.learning import FitSettings, policy_record, prepare_states, stack_history
+
+    env = gym.make("SkyGrip-Align-v0")
+    obs, _ = env.reset(seed=3)
+    episode = [obs]
+    for _ in range(5):
+        obs, *_ = env.step(env.action_space.sample() * 0.2)
+        episode.append(obs)
+    episode = np.array(episode)
+    stacked = stack_history(episode, 2)
+    frames = prepare_states(stacked, "heading")
+    assert frames.shape == (6, 3 * state_layout("state").size)
+    np.testing.assert_array_equal(frames[:, -state_layout("state").size:], prepare_states(episode, "heading"))
+    policy, _ = fit(stacked, np.zeros((6, 6), np.float32), epochs=2)
+    settings = policy_record("dagger", "SkyGrip-Align-v0", "heading", FitSettings(), {}, history=2)
+    assert settings["obs_dim"] == frames.shape[1] and settings["history"] == 2
+    save_policy(tmp_path / "policy.pt", policy, settings)
+    agent = TorchPolicyAgent(tmp_path / "policy.pt")
+    assert not agent.stateless
+    import torch
+
+    with torch.no_grad():
+        expected = policy(torch.as_tensor(frames)).numpy()
+    for _ in range(2):  # a second episode after reset sees the same stacks
+        agent.reset(3)
+        acted = np.stack([agent.act(o) for o in episode])
+        np.testing.assert_allclose(acted, expected, rtol=1e-5, atol=1e-6)
+    with pytest.raises(ConfigError, match="history=17"):
+        policy_record("dagger", "SkyGrip-Align-v0", "heading", FitSettings(), {}, history=17)
+
+
+def test_dagger_with_history_flies_and_records_it(tmp_path):
+    run = train_dagger("SkyGrip-Align-v0", rounds=2, episodes_per_round=1, out=tmp_path, epochs=1, history=3)
+    policy, record = load_policy(run / "policy.pt")
+    assert record["history"] == 3 and record["obs_dim"] == 4 * state_layout("state").size
+    proc = subprocess.run([sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--history", "2",
+                           "--out", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert proc.returncode != 0 and "--history is for the imitation algorithms" in proc.stderr

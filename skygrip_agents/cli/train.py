@@ -5,7 +5,7 @@
         [--resume runs/ppo/SkyGrip-Align-v0_1] [--no-progress]
     skygrip-train --algo bc --env SkyGrip-Align-v0 --dataset skygrip/align/expert-v0 [--epochs 60]
     skygrip-train --algo dagger --env SkyGrip-Align-v0 [--rounds 6] [--episodes-per-round 40] [--beta 0.5]
-        [--fine-features] [--dataset skygrip/align/expert-v0]
+        [--fine-features] [--history 4] [--dataset skygrip/align/expert-v0]
     skygrip-train --algo student --env SkyGrip-Align-v0 [--rounds 8] [--episodes-per-round 30]
         [--controller pretrained:dagger] [--near-weight 1] [--scan]
 
@@ -39,6 +39,7 @@ from pathlib import Path
 from skygrip_agents.common import arguments as cli
 from skygrip_agents.learning import (
     ALGOS,
+    MAX_HISTORY,
     RECIPES,
     TORCH_MODEL,
     VEC_ENVS,
@@ -89,6 +90,9 @@ def build_parser() -> cli.ArgumentParser:
                    f"beta ** r ({_DAGGER.beta})")
     p.add_argument("--fine-features", action="store_true",
                    help="bc / dagger: also feed tanh(target_rel / 0.1 m) and tanh(uav_vel / 0.2 m/s)")
+    p.add_argument("--history", type=int,
+                   help="bc / dagger: the policy also reads this many past observations (0; at most "
+                        f"{MAX_HISTORY})")
     p.add_argument("--controller", metavar="POLICY",
                    help="student: control by this state policy (a BC / DAgger policy.pt, or "
                         "pretrained:bc|dagger) fed perception's estimate; only perception is trained")
@@ -132,6 +136,8 @@ def _imitation(args) -> Path:
     if args.algo == "student":
         if args.fine_features:
             raise ConfigError("--fine-features is for bc and dagger (the student reads the camera)")
+        if args.history is not None:
+            raise ConfigError("--history is for bc and dagger (the student reads the camera)")
         if args.epochs is not None:
             raise ConfigError("--epochs is for bc and dagger; the student fits a fixed number of "
                               "steps per round")
@@ -150,6 +156,7 @@ def _imitation(args) -> Path:
             raise ConfigError(f"{flag} is for the student (--algo student)")
     # The record (args.yml) holds the values flown: the settings' defaults where none was given.
     args.epochs = _FIT.epochs if args.epochs is None else args.epochs
+    args.history = 0 if args.history is None else args.history
     args.rounds = _DAGGER.rounds if args.rounds is None else args.rounds
     args.episodes_per_round = _DAGGER.episodes_per_round if args.episodes_per_round is None \
         else args.episodes_per_round
@@ -161,12 +168,25 @@ def _imitation(args) -> Path:
         if kwargs:
             raise ConfigError("--algo bc trains on the dataset's own env settings; drop --env-kwargs")
         return train_bc(args.env, args.dataset, seed=args.seed, out=args.out, record=vars(args),
-                        epochs=args.epochs, fine_features=args.fine_features)
+                        epochs=args.epochs, fine_features=args.fine_features, history=args.history)
     return train_dagger(args.env, rounds=args.rounds, episodes_per_round=args.episodes_per_round,
                         beta=_DAGGER.beta if args.beta is None else args.beta,
                         seed=args.seed, env_kwargs=kwargs, out=args.out, record=vars(args),
                         progress=not args.no_progress, epochs=args.epochs, fine_features=args.fine_features,
-                        dataset_id=args.dataset)
+                        dataset_id=args.dataset, history=args.history)
+
+
+def _refuse_imitation_flags(args) -> None:
+    """An RL algorithm given a flag of BC / DAgger / the student: refused, not ignored."""
+    for flag in ("dataset", "epochs", "rounds", "beta", "history", "controller", "near_weight",
+                 "perception_steps", "episodes_per_round"):
+        if getattr(args, flag) is not None:
+            raise ConfigError(f"--{flag.replace('_', '-')} is for the imitation algorithms "
+                              f"({', '.join(IMITATION_ALGOS)}), not --algo {args.algo}")
+    for flag in ("fine_features", "scan"):
+        if getattr(args, flag):
+            raise ConfigError(f"--{flag.replace('_', '-')} is for the imitation algorithms "
+                              f"({', '.join(IMITATION_ALGOS)}), not --algo {args.algo}")
 
 
 def main(argv: list[str] | None = None) -> Path:
@@ -175,6 +195,7 @@ def main(argv: list[str] | None = None) -> Path:
         if args.algo in IMITATION_ALGOS:
             run = _imitation(args)
         else:
+            _refuse_imitation_flags(args)
             run = train(args.algo, args.env, env_kwargs=cli.parse_env_kwargs(args.env_kwargs),
                         timesteps=args.timesteps, n_envs=args.n_envs, seed=args.seed, her=args.her,
                         hyperparams=_recipe(args), eval_freq=args.eval_freq,

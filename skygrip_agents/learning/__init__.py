@@ -3,7 +3,7 @@ student), Minari demonstrations, checkpoint selection and the shipped policies.
 
 * policy files and run folders: :mod:`~skygrip_agents.learning.policy_files`,
   :mod:`~skygrip_agents.learning.runs`; what a state policy is fed:
-  :mod:`~skygrip_agents.learning.policy_inputs` (heading frame, fine features, hold margin);
+  :mod:`~skygrip_agents.learning.policy_inputs` (heading frame, fine features, history, hold margin);
 * networks: :mod:`~skygrip_agents.learning.networks` (torch, loaded on first use);
 * stable-baselines3: :mod:`~skygrip_agents.learning.sb3` (a saved model as an agent),
   :mod:`~skygrip_agents.learning.recipes` (the packaged hyperparameters),
@@ -33,7 +33,14 @@ from skygrip_agents.learning.imitation import FitSettings, TorchPolicyAgent, fit
 from skygrip_agents.learning.loaders import policy_agent, pretrained_agent
 from skygrip_agents.learning.networks import CNNPolicy, MLPPolicy, check_controller, require_torch
 from skygrip_agents.learning.policy_files import load_policy, save_policy, set_settings
-from skygrip_agents.learning.policy_inputs import MAX_HOLD_MARGIN, PolicyInputs, aim_short, prepare_states
+from skygrip_agents.learning.policy_inputs import (
+    MAX_HISTORY,
+    MAX_HOLD_MARGIN,
+    PolicyInputs,
+    aim_short,
+    prepare_states,
+    stack_history,
+)
 from skygrip_agents.learning.pretrained import (
     ALIASES,
     POLICIES,
@@ -75,12 +82,12 @@ def __getattr__(name: str):
 
 __all__ = [
     *_LAZY,
-    "ALGOS", "ALIASES", "INFO_KEYS", "MAX_HOLD_MARGIN", "POLICIES", "RECIPES", "RUN_KEYS", "TORCH_MODEL",
+    "ALGOS", "ALIASES", "INFO_KEYS", "MAX_HISTORY", "MAX_HOLD_MARGIN", "POLICIES", "RECIPES", "RUN_KEYS", "TORCH_MODEL",
     "CNNPolicy", "DaggerSettings", "FitSettings", "MLPPolicy", "PolicyInputs", "SB3Agent", "SB3Model",
     "TorchPolicyAgent", "aim_short", "algo_class", "available", "candidates", "check_controller", "checkpoints",
     "collect_demos", "fit", "latest_checkpoint", "load_demos", "load_hyperparams", "load_policy", "next_run_dir",
     "parse_policy_kwargs", "parse_schedule", "policy_agent", "policy_algo", "policy_dir", "policy_record",
-    "prepare_states",
+    "prepare_states", "stack_history",
     "pretrained", "pretrained_agent", "read_index", "recipe_path", "require_minari", "require_torch", "save_policy",
     "select_checkpoint", "set_hold_margin", "set_settings", "train_bc", "train_dagger", "write_records",
 ]

@@ -31,6 +31,7 @@ from skygrip_agents.expert import ExpertAgent, settings_for_env
 from skygrip_agents.learning.demos import load_demos
 from skygrip_agents.learning.imitation import FitSettings, TorchPolicyAgent, fit, policy_record
 from skygrip_agents.learning.policy_files import save_policy
+from skygrip_agents.learning.policy_inputs import stack_history
 from skygrip_agents.learning.runs import next_run_dir, write_records
 from skygrip_env import ConfigError, check_obs_frame
 
@@ -65,8 +66,15 @@ def _check_state_env(env_id: str, env_kwargs: dict) -> None:
     gym.spec(env_id)  # an unknown id fails here
 
 
-def _dataset_pairs(env_id: str, dataset_id: str) -> tuple[np.ndarray, np.ndarray]:
-    """(states, actions) of the Minari dataset ``dataset_id``, which must be ``env_id``'s, state obs."""
+def _with_history(episode: list | np.ndarray, history: int) -> list | np.ndarray:
+    """One episode's observations as the policy reads them: as they are, or with ``history``
+    past ones stacked beside each (:func:`~skygrip_agents.learning.policy_inputs.stack_history`)."""
+    return list(stack_history(np.asarray(episode), history)) if history else episode
+
+
+def _dataset_pairs(env_id: str, dataset_id: str, history: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """(states, actions) of the Minari dataset ``dataset_id``, which must be ``env_id``'s, state obs;
+    with ``history``, each state stacked with the ones before it in its episode."""
     dataset = load_demos(dataset_id)
     spec = dataset.spec.env_spec
     if spec is not None and spec.id != env_id:
@@ -74,36 +82,39 @@ def _dataset_pairs(env_id: str, dataset_id: str) -> tuple[np.ndarray, np.ndarray
     _check_state_env(env_id, dict(spec.kwargs) if spec is not None else {})
     states, actions = [], []
     for episode in dataset.iterate_episodes():
-        states.append(np.asarray(episode.observations)[:-1])  # the observation each action answered
+        observed = np.asarray(episode.observations)[:-1]  # the observation each action answered
+        states.append(np.asarray(_with_history(observed, history)))
         actions.append(np.asarray(episode.actions))
     return np.concatenate(states), np.concatenate(actions)
 
 
 def train_bc(env_id: str, dataset_id: str, *, seed: int = 0, obs_frame: str = "heading",
              out: Path = Path("runs"), record: dict | None = None, fine_features: bool = False,
-             **fit_options) -> Path:
+             history: int = 0, **fit_options) -> Path:
     """Behaviour cloning from the Minari dataset ``dataset_id``; returns the run folder.
 
-    ``fit_options`` are :class:`~skygrip_agents.learning.FitSettings` fields (e.g. ``epochs=60``).
+    ``fit_options`` are :class:`~skygrip_agents.learning.FitSettings` fields (e.g. ``epochs=60``);
+    ``history``: the policy also reads that many past observations
+    (:class:`~skygrip_agents.learning.policy_inputs.PolicyInputs`).
     """
     check_obs_frame(obs_frame)
     fit_settings = FitSettings.from_mapping(fit_options)
-    states, actions = _dataset_pairs(env_id, dataset_id)
+    settings = policy_record("bc", env_id, obs_frame, fit_settings, {}, fine_features, history)
+    states, actions = _dataset_pairs(env_id, dataset_id, history)
     start = time.perf_counter()
     policy, loss = fit(states, actions, obs_frame=obs_frame, seed=seed, settings=fit_settings,
                        fine_features=fine_features)
     wall = time.perf_counter() - start
     run = next_run_dir(Path(out), "bc", env_id)
-    settings = policy_record("bc", env_id, obs_frame, fit_settings,
-                             {"dataset": dataset_id, "final_loss": loss, "seed": seed}, fine_features)
+    settings.update({"dataset": dataset_id, "final_loss": loss, "seed": seed})
     record = record or dict(algo="bc", env=env_id, dataset=dataset_id, seed=seed, obs_frame=obs_frame)
     return _write_run(run, policy, settings, record, wall, len(states))
 
 
 def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: float, episodes: int,
-              seed: int, rng: np.random.Generator):
+              seed: int, rng: np.random.Generator, history: int = 0):
     """Fly ``episodes`` episodes, the learner (or with probability ``beta`` the expert) acting; return
-    (states, expert labels, successes)."""
+    (states, expert labels, successes), each state stacked with its ``history``."""
     env = gym.make(env_id, **env_kwargs)
     u = env.unwrapped
     expert = ExpertAgent(expert_settings, "state", "rates", u.control_dt)
@@ -111,15 +122,20 @@ def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: flo
     for i in range(episodes):
         obs, _ = env.reset(seed=seed + i)
         expert.reset(seed + i)
-        done = False
+        if learner is not None:
+            learner.reset(seed + i)
+        done, episode = False, []
         while not done:
             label = expert.act(obs)
-            states.append(obs)
+            episode.append(obs)
             labels.append(label)
-            action = label if learner is None or rng.random() < beta else learner.act(obs)
+            # the learner sees every step (its history must hold what was flown), acting or not
+            proposal = None if learner is None else learner.act(obs)
+            action = label if learner is None or rng.random() < beta else proposal
             expert.applied(action)  # its observer must see what was flown, not its own proposal
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated
+        states += _with_history(episode, history)
         successes += bool(info["is_success"])
     env.close()
     return states, labels, successes
@@ -127,14 +143,16 @@ def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: flo
 
 def train_dagger(env_id: str, *, seed: int = 0, obs_frame: str = "heading", env_kwargs: dict | None = None,
                  out: Path = Path("runs"), record: dict | None = None, progress: bool = False,
-                 fine_features: bool = False, dataset_id: str | None = None, **options) -> Path:
+                 fine_features: bool = False, dataset_id: str | None = None, history: int = 0,
+                 **options) -> Path:
     """DAgger with the classical expert as the teacher; returns the run folder.
 
     ``options`` are :class:`DaggerSettings` fields (``rounds``, ``episodes_per_round``, ``beta``)
     and :class:`~skygrip_agents.learning.FitSettings` fields (each round's fit). Episodes of
     round ``r`` use seeds ``seed + 1000 r + i`` (development seeds). ``dataset_id`` (a Minari
     dataset of the expert on ``env_id``) replaces round 0's expert flights: the aggregate
-    starts from its (state, action) pairs, so round 0 is BC on it. ``round_log`` in
+    starts from its (state, action) pairs, so round 0 is BC on it. ``history``: the policy also
+    reads that many past observations (the learner keeps them as it flies). ``round_log`` in
     ``config.yml`` lists each round's samples and the success of the episodes flown in it.
     """
     check_obs_frame(obs_frame)
@@ -145,12 +163,12 @@ def train_dagger(env_id: str, *, seed: int = 0, obs_frame: str = "heading", env_
     check_development_seeds(seed, 1000 * (rounds - 1) + episodes_per_round, "DAgger's episodes")
     expert_settings = settings_for_env(env_id)
     rng = np.random.default_rng(seed)
-    settings = policy_record("dagger", env_id, obs_frame, fit_settings, {}, fine_features)
+    settings = policy_record("dagger", env_id, obs_frame, fit_settings, {}, fine_features, history)
     states, labels, log = [], [], []
     if dataset_id is not None:
         if env_kwargs:
             raise ConfigError("DAgger from a dataset flies the dataset's own env settings; drop env_kwargs")
-        data_states, data_actions = _dataset_pairs(env_id, dataset_id)
+        data_states, data_actions = _dataset_pairs(env_id, dataset_id, history)
         states, labels = list(data_states), list(data_actions)
     policy, learner, loss = None, None, float("nan")
     start = time.perf_counter()
@@ -160,12 +178,13 @@ def train_dagger(env_id: str, *, seed: int = 0, obs_frame: str = "heading", env_
         if flown:
             new_states, new_labels, successes = _rollouts(env_id, env_kwargs, expert_settings, learner,
                                                           beta ** r if learner is not None else 1.0,
-                                                          flown, seed + 1000 * r, rng)
+                                                          flown, seed + 1000 * r, rng, history)
             states += new_states
             labels += new_labels
         policy, loss = fit(np.array(states), np.array(labels), obs_frame=obs_frame, seed=seed + r,
                            settings=fit_settings, fine_features=fine_features)
-        learner = TorchPolicyAgent(policy=policy, record={"obs_frame": obs_frame, "fine_features": fine_features})
+        learner = TorchPolicyAgent(policy=policy, record={"obs_frame": obs_frame, "fine_features": fine_features,
+                                                          "history": history})
         log.append({"round": r, "samples": len(states), "episodes": flown,
                     "success_flown": successes / flown if flown else None,
                     "expert_share": 1.0 if r == 0 else beta ** r, "loss": loss})
@@ -178,5 +197,6 @@ def train_dagger(env_id: str, *, seed: int = 0, obs_frame: str = "heading", env_
     settings.update({**asdict(dagger), "seed": seed, "dataset": dataset_id, "env_kwargs": env_kwargs,
                      "final_loss": loss, "round_log": log})
     record = record or dict(algo="dagger", env=env_id, seed=seed, rounds=rounds,
-                            episodes_per_round=episodes_per_round, beta=beta, obs_frame=obs_frame)
+                            episodes_per_round=episodes_per_round, beta=beta, obs_frame=obs_frame,
+                            history=history)
     return _write_run(run, policy, settings, record, wall, len(states))

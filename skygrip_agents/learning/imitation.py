@@ -52,7 +52,9 @@ class FitSettings(Settings):
 
 def fit(states: np.ndarray, actions: np.ndarray, *, obs_frame: str = "heading", seed: int = 0,
         settings: FitSettings | None = None, policy=None, fine_features: bool = False, **options):
-    """Fit a policy to (state, action) pairs (world-frame state vectors); returns (policy, final loss).
+    """Fit a policy to (state, action) pairs (world-frame state vectors, (N, 32), or stacks of them
+    with their history, (N, K, 32): :func:`~skygrip_agents.learning.policy_inputs.stack_history`);
+    returns (policy, final loss).
 
     ``settings`` (or ``options``, its fields: ``epochs=3``) say how; ``policy`` continues training
     an existing one (its statistics are kept).
@@ -83,17 +85,18 @@ def fit(states: np.ndarray, actions: np.ndarray, *, obs_frame: str = "heading", 
 
 
 def policy_record(algo: str, env_id: str, obs_frame: str, fit_settings: FitSettings, extra: dict,
-                  fine_features: bool = False) -> dict[str, Any]:
+                  fine_features: bool = False, history: int = 0) -> dict[str, Any]:
     """The settings record of a BC / DAgger ``policy.pt``: what rebuilds and feeds the network
     (the network's shape, :class:`~skygrip_agents.learning.policy_inputs.PolicyInputs`), then ``extra``."""
+    PolicyInputs(obs_frame=obs_frame, fine_features=fine_features, history=history)  # refuses bad values
     size = _STATE.size
     if fine_features:
         size = add_fine_features(np.zeros(size, np.float32)).size
     options = asdict(fit_settings)
     hidden = options.pop("hidden")
-    return {"algo": algo, "env": env_id, "obs_mode": "state", "obs_frame": obs_frame, "obs_dim": size,
-            "fine_features": bool(fine_features), "act_dim": ACTION_DIM, "hidden": list(hidden), **extra,
-            **options}
+    return {"algo": algo, "env": env_id, "obs_mode": "state", "obs_frame": obs_frame,
+            "obs_dim": size * (history + 1), "fine_features": bool(fine_features), "history": int(history),
+            "act_dim": ACTION_DIM, "hidden": list(hidden), **extra, **options}
 
 
 def set_hold_margin(src: Path, dst: Path, margin: float) -> None:
@@ -106,9 +109,9 @@ class TorchPolicyAgent(SB3Predict):
     """A BC / DAgger ``policy.pt`` as an agent (``torch:PATH``), state observations.
 
     Give ``path``, or a ``policy`` in memory with its settings ``record`` (a DAgger learner).
+    A policy with a ``history`` keeps the episode's last observations (``reset`` clears them),
+    so it belongs to one env.
     """
-
-    stateless = True
 
     def __init__(self, path: Path | str | None = None, *, policy=None,
                  record: Mapping[str, Any] | None = None) -> None:
@@ -118,10 +121,13 @@ class TorchPolicyAgent(SB3Predict):
         self.inputs = PolicyInputs.of(self.settings)
         self.obs_frame, self.fine_features = self.inputs.obs_frame, self.inputs.fine_features
         self.hold_margin = self.inputs.hold_margin
+        self.history = self.inputs.history
+        self.stateless = self.history == 0
+        self._past: list[np.ndarray] = []
         self._torch = require_torch()
 
     def reset(self, seed: int | None = None) -> None:
-        pass
+        self._past = []
 
     def act(self, obs) -> np.ndarray:
         if isinstance(obs, dict):
@@ -129,6 +135,11 @@ class TorchPolicyAgent(SB3Predict):
         obs = np.asarray(obs)
         if self.hold_margin:
             obs = aim_short(obs, self.hold_margin)
-        state = prepare_states(obs[None], self.obs_frame, self.fine_features)
+        if self.history:
+            self._past = (self._past or [obs] * self.history)[-self.history:] + [obs]
+            state = prepare_states(np.stack(self._past)[None], self.obs_frame, self.fine_features)
+            self._past.pop(0)
+        else:
+            state = prepare_states(obs[None], self.obs_frame, self.fine_features)
         with self._torch.no_grad():
             return self.policy(self._torch.as_tensor(state))[0].numpy()
