@@ -18,6 +18,12 @@ that much clear of the flower (the weights are the run's; ``command.txt`` record
 level, when its depth image shows something within ``M`` of the end-effector plate or closing
 on it within 0.15 s (``skygrip_agents.learning.student.StudentAgent``); ``--track-check`` sets its
 ``track_check``: it brakes, level, while its depth image contradicts its track of the flower.
+
+Every shipped folder gets ``provenance.yml`` (:func:`write_provenance`): the run's own
+``provenance.yml`` (the training command, commit and machine; null for runs older than it),
+the train.py command, the selection rule (a run's ``selected/selection.json``), the result
+file, this command's provenance and the sha256 of every file shipped, by name
+(``tests/test_ship_policy.py`` checks them).
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from pathlib import Path
 import yaml
 
 from skygrip_agents import common
+from skygrip_agents.common import file_hashes, provenance
 from skygrip_agents.learning import (
     MAX_HOLD_MARGIN,
     POLICIES,
@@ -43,10 +50,10 @@ from skygrip_env import ConfigError
 
 _FLAGS = ("env_kwargs", "timesteps", "n_envs", "hyperparams", "recipe", "eval_freq", "eval_episodes", "her",
           "dataset", "rounds", "episodes_per_round", "epochs", "fine_features", "beta", "controller",
-          "near_weight", "scan", "perception_steps")
+          "near_weight", "scan", "perception_steps", "history")
 # What train.py records for BC / DAgger when a flag was not given (their settings' defaults).
 _IMITATION_DEFAULTS = {"epochs": FitSettings().epochs, "rounds": DaggerSettings().rounds,
-                       "episodes_per_round": DaggerSettings().episodes_per_round}
+                       "episodes_per_round": DaggerSettings().episodes_per_round, "history": 0}
 
 
 def train_command(args: dict) -> str:
@@ -121,6 +128,10 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     (out / "command.txt").write_text(command)
     if result is not None:
         shutil.copyfile(result, out / "result.json")
+    selection = run / "selected" / "selection.json"
+    write_provenance(out, training=_run_provenance(run), command=command.strip().splitlines(),
+                     selection=_selection_rule(selection) if selection.is_file() else None,
+                     result=str(result) if result is not None else None)
     if rl:
         index_path = POLICIES / "index.yml"
         index = yaml.safe_load(index_path.read_text()) or {}
@@ -129,6 +140,30 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
                          if line.startswith("#") and "No policies" not in line)
         index_path.write_text(header + yaml.safe_dump(index))
     return out
+
+
+def _run_provenance(run: Path) -> dict | None:
+    path = run / "provenance.yml"
+    return yaml.safe_load(path.read_text()) if path.is_file() else None
+
+
+def _selection_rule(path: Path) -> dict:
+    """What picked the shipped model among a run's checkpoints (scripts/select_checkpoint.py)."""
+    import json
+
+    chosen = json.loads(path.read_text())
+    return {k: chosen[k] for k in ("rule", "selected", "env", "seed", "episodes", "env_kwargs") if k in chosen}
+
+
+def write_provenance(folder: Path, *, training: dict | None, command: list[str], selection: dict | None,
+                     result: str | None, shipped_by: dict | None = None) -> Path:
+    """``folder/provenance.yml``: where the shipped policy came from and the sha256 of its files."""
+    record = {"training": training, "command": command, "selection": selection, "result": result,
+              "shipped_by": shipped_by if shipped_by is not None else provenance(),
+              "files": file_hashes(folder)}
+    path = folder / "provenance.yml"
+    path.write_text(yaml.safe_dump(record, sort_keys=False))
+    return path
 
 
 def main(argv: list[str] | None = None) -> None:

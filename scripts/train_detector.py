@@ -30,7 +30,9 @@ The ellipse (semi-axes, angle) is the projection of the disc's front rim.
 Training: CenterNet losses (penalty-reduced focal loss on a Gaussian heatmap,
 L1 on offsets / log radius / angle, BCE on the axis ratio), AdamW with a
 one-cycle schedule, horizontal flips and colour/noise jitter; batch norm is
-folded into the convs and the weights are saved as a float16 state dict.
+folded into the convs and the weights are saved as a float16 state dict, with a
+``provenance.yml`` beside them (the command, commit and machine, the settings, the
+train / validation metrics and the weights' sha256).
 
     nice -n 19 python scripts/train_detector.py [--samples 6000] [--epochs 8] [--seed 0] \
         [--out skygrip_agents/perception/weights/center_net.pt] [--threads 2]
@@ -51,9 +53,11 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import mujoco
 import numpy as np
 import torch
+import yaml
 from torch import nn
 
 import skygrip_env  # noqa: F401  (registers the SkyGrip-* ids)
+from skygrip_agents.common import provenance, sha256
 from skygrip_agents.perception import INPUT_SIZE, NUM_OUTPUTS, STRIDE, CenterNet, fold_batch_norm
 from skygrip_env import FlowerPose, Renderer, place_camera, scene
 from skygrip_env import robot_spec as spec
@@ -532,13 +536,20 @@ def main(argv: list[str] | None = None) -> int:
                 args.batch_size, args.lr, args.seed)
     print(f"trained in {time.perf_counter() - t1:.0f} s")
     folded = fold_batch_norm(net)
+    scores = {}
     for name, part in (("train", train_slice), ("val", val_slice)):
-        metrics = evaluate(folded, images[part], positives[part], ignores[part])
+        metrics = scores[name] = evaluate(folded, images[part], positives[part], ignores[part])
         print(f"{name}: " + " ".join(f"{k} {v:.3f}" if isinstance(v, float) else f"{k} {v}"
                                      for k, v in metrics.items()))
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     torch.save({k: v.half() for k, v in folded.state_dict().items()}, out)
+    record = {"training": provenance(wall_seconds=time.perf_counter() - t0),
+              "settings": {k: v for k, v in vars(args).items() if k != "out"},
+              "metrics": {name: {k: (float(v) if isinstance(v, float) else v) for k, v in m.items()}
+                          for name, m in scores.items()},
+              "files": {out.name: sha256(out)}}
+    out.with_name("provenance.yml").write_text(yaml.safe_dump(record, sort_keys=False))
     assert NUM_OUTPUTS == folded.head.out_channels
     print(f"wrote {out} ({out.stat().st_size / 1024:.0f} KiB) in {time.perf_counter() - t0:.0f} s total")
     return 0

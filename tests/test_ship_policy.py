@@ -162,3 +162,47 @@ def test_name_ships_under_its_own_name_and_rl_points_there(tmp_path, monkeypatch
     assert yaml.safe_load((policies / "index.yml").read_text()) == {"SkyGrip-Hover-v0": {"rl": "rl_robust"}}
     with pytest.raises(ConfigError, match="--name='rl'"):
         ship_policy.ship(run, rl=False, result=None, name="rl")
+
+
+def test_shipping_writes_provenance_with_the_runs_commit_and_file_hashes(tmp_path, monkeypatch):
+    import yaml
+
+    from skygrip_agents.common import sha256
+    from skygrip_agents.learning import train_dagger
+
+    policies = tmp_path / "policies"
+    policies.mkdir()
+    (policies / "index.yml").write_text("# index\n")
+    monkeypatch.setattr(ship_policy, "POLICIES", policies)
+    run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
+    trained = yaml.safe_load((run / "provenance.yml").read_text())
+    assert trained["command"].split()[0] in ("python", "pytest") or trained["command"]
+    assert {"git", "packages", "machine", "python", "date"} <= set(trained)
+    assert trained["packages"]["mujoco"] and trained["machine"]["cores"] >= 1
+    out = ship_policy.ship(run, rl=False, result=None, name="dagger_x")
+    record = yaml.safe_load((out / "provenance.yml").read_text())
+    assert record["training"] == trained
+    assert record["command"][0].startswith("python train.py --algo dagger --env SkyGrip-Hover-v0")
+    assert set(record["files"]) == {p.name for p in out.iterdir()} - {"provenance.yml"}
+    assert all(record["files"][name] == sha256(out / name) for name in record["files"])
+
+
+def _provenance_folders() -> list[Path]:
+    policies = ROOT / "skygrip_agents" / "learning" / "policies"
+    shipped = sorted({p.parent for pattern in ("*/*/model.zip", "*/*/policy.pt") for p in policies.glob(pattern)})
+    return shipped + [ROOT / "skygrip_agents" / "perception" / "weights"]
+
+
+def test_every_shipped_policy_and_the_detector_carry_the_hashes_of_their_files():
+    """A shipped file changed without ``scripts/ship_policy.py`` (or a file added or removed beside
+    it) no longer matches its ``provenance.yml``."""
+    import yaml
+
+    from skygrip_agents.common import file_hashes
+
+    folders = _provenance_folders()
+    assert len(folders) >= 12
+    for folder in folders:
+        record = yaml.safe_load((folder / "provenance.yml").read_text())
+        assert record["files"] == file_hashes(folder), f"{folder} differs from its provenance.yml"
+        assert record["command"], folder

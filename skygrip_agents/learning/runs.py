@@ -6,6 +6,8 @@ import re
 from pathlib import Path
 from typing import Any
 
+from skygrip_agents.common import provenance
+
 __all__ = ["checkpoints", "latest_checkpoint", "next_run_dir", "write_records"]
 
 _CHECKPOINT = re.compile(r"rl_model_(\d+)_steps\.zip")  # CheckpointCallback's file names
@@ -24,7 +26,9 @@ def next_run_dir(out: Path, algo: str, env_id: str) -> Path:
 
 def write_records(run: Path, config: dict[str, Any], record: dict[str, Any],
                   timing: dict[str, Any] | None = None) -> None:
-    """A run's ``config.yml`` (its settings), ``args.yml`` (the command's arguments) and ``timing.yml``."""
+    """A run's ``config.yml`` (its settings), ``args.yml`` (the command's arguments), ``timing.yml``
+    and ``provenance.yml`` (the command, commit, packages and machine that trained it:
+    :func:`skygrip_agents.common.provenance.provenance`)."""
     import yaml  # the train extra
 
     (run / "config.yml").write_text(yaml.safe_dump(config))
@@ -32,6 +36,7 @@ def write_records(run: Path, config: dict[str, Any], record: dict[str, Any],
                                                   for k, v in record.items()}))
     if timing is not None:
         (run / "timing.yml").write_text(yaml.safe_dump(timing))
+    (run / "provenance.yml").write_text(yaml.safe_dump(provenance(), sort_keys=False))
 
 
 def checkpoints(run: Path) -> list[tuple[int, Path, Path | None]]:
