@@ -23,6 +23,8 @@ import sys
 import time
 from pathlib import Path
 
+from skygrip_agents.common import write_result
+
 _CHILD = r"""
 import json, os, sys, time
 sys.path.insert(0, sys.argv[1])
@@ -106,8 +108,7 @@ def main(argv: list[str] | None = None) -> dict:
         report["figures"][figure] = row
         print(f"| {figure} | {row['a_median']:.2f} {unit} | {row['a_spread']:.2f} | {row['b_median']:.2f} {unit} "
               f"| {row['b_spread']:.2f} | {row['ratio']:.3f} |")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(report, indent=2))
+    write_result(args.json, report, seeds={"env_first": 0, "expert_first": 1}, wall_seconds=report["wall_seconds"])
     return report
 
 

@@ -19,7 +19,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMB
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -28,6 +27,7 @@ import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: F401, E402
 from skygrip_agents import make_agent  # noqa: E402
+from skygrip_agents.common import write_result  # noqa: E402
 
 DEFAULT_AGENTS = ("expert", "expert-rgbd", "pretrained:bc", "pretrained:dagger", "pretrained:rl",
                   "pretrained:student")
@@ -88,11 +88,8 @@ def main(argv=None) -> list[dict]:
               flush=True)
     wall = time.perf_counter() - start
     print(f"ran {wall:.0f} s")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_name(args.json.name + ".tmp")
-    tmp.write_text(json.dumps({"env": args.env, "steps": args.steps, "wall_seconds": wall, "rows": rows},
-                              indent=2))
-    tmp.replace(args.json)
+    write_result(args.json, {"env": args.env, "steps": args.steps, "wall_seconds": wall, "rows": rows},
+                 seeds={"first": 0}, wall_seconds=wall)
     return rows
 
 

@@ -48,6 +48,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
+from skygrip_agents.common import write_result  # noqa: E402
 from skygrip_env import robot_spec as spec  # noqa: E402
 
 _HERE = Path(__file__).resolve().parent
@@ -301,9 +302,8 @@ def main(argv: list[str] | None = None) -> int:
                  "time": time.strftime("%Y-%m-%dT%H:%M:%S")},
         "skygrip": rows, "pyflyt": pyflyt, "pyflyt_rates": PYFLYT_RATES, "targets": targets,
     }
-    path = Path(args.json)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(result, indent=2))
+    path = write_result(Path(args.json), result,
+                        seeds={"actions": 0, "warm_up": 1, "first": 100, "repeats": repeats})
     print(f"\nwrote {path}")
     return 0
 

@@ -38,7 +38,7 @@ from skygrip_agents.common import (  # noqa: E402
     exit_on_error,
     parse_env_kwargs,
     positive_int,
-    write_json,
+    write_result,
 )
 from skygrip_agents.evaluation import run_episode, summarize  # noqa: E402
 from skygrip_agents.perception import DETECTOR_KINDS  # noqa: E402
@@ -142,7 +142,8 @@ def main() -> None:
     targets = {"success_rate": 0.99, "ee_error_final_median_m": 0.015, "control_step_ms_median": 3.0}
     if kwargs.get("obs_mode") == "rgbd":
         targets = {"success_rate": 0.95, "target_estimate_error_median_m": 0.02}
-    write_json(args.json, {"targets": targets, "results": rows})
+    write_result(args.json, {"targets": targets, "results": rows},
+                 seeds={"first": args.seed, "episodes": args.episodes})
     print(f"wrote {args.json}")
 
 

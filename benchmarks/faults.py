@@ -17,7 +17,6 @@ says how long it ran. A contactless pollinator may fail to pollinate; it must no
 
 from __future__ import annotations
 
-import json
 import os
 import time
 from pathlib import Path
@@ -145,11 +144,9 @@ def main() -> None:
         rows = run(args.episodes, args.seed, args.workers, args.only, args.agent, args.obs_mode)
     wall = time.perf_counter() - start
     print(f"{len(rows)} rows, {args.episodes} episodes each from seed {args.seed}: {wall / 60:.1f} min")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"agent": args.agent, "obs_mode": args.obs_mode, "episodes": args.episodes,
-                               "seed": args.seed, "wall_seconds": wall, "rows": rows}, indent=2))
-    os.replace(tmp, args.json)
+    common.write_result(args.json, {"agent": args.agent, "obs_mode": args.obs_mode, "episodes": args.episodes,
+                                    "seed": args.seed, "wall_seconds": wall, "rows": rows},
+                        seeds={"first": args.seed, "episodes": args.episodes}, wall_seconds=wall)
     plot(rows, args.plot)
     print(f"wrote {args.json} and {args.plot}")
 

@@ -12,7 +12,6 @@ exceptions and non-finite observations, rewards or info values, prints a table a
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import os
 import sys
@@ -26,6 +25,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
+from skygrip_agents.common import write_result  # noqa: E402
 
 ACTION_MODES = ("rates", "velocity", "motors")
 
@@ -109,11 +109,8 @@ def main() -> int:
         if r["first_error"]:
             print(f"first error in {r['env']} {r['action_mode']}:\n{r['first_error']}", file=sys.stderr)
     print(f"wall time {wall:.0f} s")
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_suffix(".tmp")
     report = {"steps_per_case": args.steps, "wall_seconds": wall, "results": rows}
-    tmp.write_text(json.dumps(report, indent=2))
-    os.replace(tmp, args.json)
+    write_result(args.json, report, seeds={"first": args.seed, "cases": len(rows)}, wall_seconds=wall)
     return 1 if any(r["exceptions"] or r["non_finite"] for r in rows) else 0
 
 

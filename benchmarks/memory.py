@@ -11,7 +11,6 @@ script prints the growth and writes JSON (target: <= 20 MB over 500 cycles).
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
@@ -21,6 +20,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 import gymnasium as gym  # noqa: E402
 
 import skygrip_env  # noqa: E402,F401
+from skygrip_agents.common import write_result  # noqa: E402
 
 _PAGE = os.sysconf("SC_PAGE_SIZE")
 
@@ -50,15 +50,13 @@ def main() -> None:
             samples.append((cycle, rss_mb()))
     env.close()
     growth = samples[-1][1] - base
+    wall = time.perf_counter() - start
     print(f"{args.env} rgbd: RSS {base:.1f} MB after warm-up, {samples[-1][1]:.1f} MB after "
           f"{args.cycles} reset + render cycles: growth {growth:+.1f} MB (target <= 20 MB) "
-          f"in {time.perf_counter() - start:.0f} s")
+          f"in {wall:.0f} s")
     print("cycle, RSS MB: " + ", ".join(f"{c}: {m:.1f}" for c, m in samples))
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    tmp = args.json.with_suffix(".tmp")
-    tmp.write_text(json.dumps({"env": args.env, "cycles": args.cycles, "rss_mb": samples,
-                               "growth_mb": growth}, indent=2))
-    os.replace(tmp, args.json)
+    write_result(args.json, {"env": args.env, "cycles": args.cycles, "rss_mb": samples, "growth_mb": growth},
+                 seeds={"warm_up_first": 0, "warm_up": 20, "first": 1001, "cycles": args.cycles}, wall_seconds=wall)
 
 
 if __name__ == "__main__":

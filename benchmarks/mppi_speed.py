@@ -44,7 +44,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMB
     os.environ[_var] = "1"
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import math  # noqa: E402
 import platform  # noqa: E402
 import time  # noqa: E402
@@ -54,6 +53,7 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from skygrip_agents.common import write_result  # noqa: E402
 from skygrip_agents.control import HOVER_ACTION, MPPI, MPPICost, MPPISettings, QuadModel  # noqa: E402
 from skygrip_agents.control import feedback as fb  # noqa: E402
 from skygrip_env import robot_spec as spec  # noqa: E402
@@ -431,8 +431,7 @@ def main() -> None:
         },
         "wall_s": time.perf_counter() - t0,
     }  # fmt: skip
-    args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(result, indent=2))
+    write_result(args.json, result, seeds={"first": 0, "closed_loop": seeds}, wall_seconds=result["wall_s"])
     print(f"\nwrote {args.json}")
 
 

@@ -47,7 +47,7 @@ from skygrip_agents.common import (
     check_development_seeds,
     exit_on_error,
     positive_int,
-    write_json,  # noqa: E402
+    write_result,  # noqa: E402
 )
 from skygrip_agents.learning import algo_class, checkpoints  # noqa: E402
 from skygrip_env import ConfigError, check_obs_frame, wrap_observations  # noqa: E402
@@ -208,7 +208,8 @@ def main(argv: list[str] | None = None) -> None:
             print(f"| {name} | {steps} | {f(r['q_mean'])} | {f(r['return_mean'])} | {f(r['q_bias'])} | "
                   f"{f(r['ent_coef'])} | {f(r['log_std_mean'])} | {f(r['reward_abs_mean'])} | "
                   f"{r['success_rate']:.0%} | {r['contact_rate']:.0%} |")
-        write_json(args.json, report)
+        write_result(args.json, report, seeds={"first": args.seed, "episodes": args.episodes},
+                     wall_seconds=report["meta"]["wall_seconds"])
         print(f"wrote {args.json}")
 
 

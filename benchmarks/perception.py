@@ -37,7 +37,6 @@ for _var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS", "NUMB
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse  # noqa: E402
-import json  # noqa: E402
 import math  # noqa: E402
 import platform  # noqa: E402
 import sys  # noqa: E402
@@ -49,7 +48,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: F401, E402  (registers the SkyGrip-* ids)
-from skygrip_agents.common import REPORT_SEEDS  # noqa: E402
+from skygrip_agents.common import REPORT_SEEDS, write_result  # noqa: E402
 from skygrip_agents.perception import DetectorUnavailableError, localize, make_detector, project  # noqa: E402
 from skygrip_env import (  # noqa: E402
     flower_normal,
@@ -426,9 +425,8 @@ def main(argv: list[str] | None = None) -> int:
         affinity=sorted(os.sched_getaffinity(0)),
         torch_threads=torch.get_num_threads() if torch is not None else None,
         results=results, skipped=skipped)
-    path = Path(args.json)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(out, indent=2))
+    path = write_result(Path(args.json), out, seeds={"first": args.seed, "frames": len(frames)},
+                        wall_seconds=time.perf_counter() - t0)
     print(f"wrote {path}")
     return 0
 

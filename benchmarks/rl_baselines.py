@@ -43,7 +43,7 @@ import yaml  # noqa: E402
 
 import skygrip_env  # noqa: E402
 from skygrip_agents import evaluate, learning  # noqa: E402
-from skygrip_agents.common import REPORT_SEEDS, ArgumentParser, exit_on_error, positive_int, write_json  # noqa: E402
+from skygrip_agents.common import REPORT_SEEDS, ArgumentParser, exit_on_error, positive_int, write_result  # noqa: E402
 from skygrip_agents.evaluation import default_workers  # noqa: E402
 from skygrip_env import ConfigError  # noqa: E402
 
@@ -270,6 +270,11 @@ def build_parser() -> ArgumentParser:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = build_parser().parse_args(argv)
     start = time.perf_counter()
+    seeds = {"training": args.seeds, "report_first": REPORT_SEED, "episodes": args.episodes}
+
+    def save(wall: float) -> None:  # the report so far (complete: False) or the whole of it
+        write_result(args.json, report, seeds=seeds, wall_seconds=wall)
+
     with exit_on_error():
         recipes = list(dict.fromkeys(parse_recipe(r) for r in args.recipes))
         if args.from_runs is not None:  # every run must be there before anything is scored
@@ -313,21 +318,21 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 report["runs"].append(result)
                 print(f"{algo} {env_id} seed {seed}: {100 * result['success_rate']:.1f}% success "
                       f"({result['model']} model of {run})", flush=True)
-                write_json(args.json, report)
+                save(time.perf_counter() - start)
             report["rows"].append({"env": env_id, "algo": algo, **aggregate(runs)})
             key = (env_id, json.dumps(runs[0]["env_kwargs"], sort_keys=True))
             if not args.no_expert and key not in experts:
                 experts[key] = {"env": env_id, "algo": "expert", "env_kwargs": runs[0]["env_kwargs"],
                                 **score(env_id, "expert", args.episodes, runs[0]["env_kwargs"], args.workers)}
                 report["expert"].append(experts[key])
-                write_json(args.json, report)
+                save(time.perf_counter() - start)
         rows = []
         for env_id in dict.fromkeys(e for _, e in recipes):
             rows += [r for r in report["rows"] if r["env"] == env_id]
             rows += [_expert_row(x) for x in report["expert"] if x["env"] == env_id]
         total = time.perf_counter() - start
         report["meta"].update(complete=True, total_wall_seconds=total)
-        write_json(args.json, report)
+        save(total)
     print(f"report seeds {REPORT_SEED}..{REPORT_SEED + args.episodes - 1}, training seeds {args.seeds}, "
           f"budget {args.timesteps or 'from the recipes'}")
     print(format_table(rows))

@@ -39,7 +39,7 @@ from stable_baselines3.common.env_util import make_vec_env  # noqa: E402
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecNormalize  # noqa: E402
 
 import skygrip_env  # noqa: E402
-from skygrip_agents.common import write_json  # noqa: E402
+from skygrip_agents.common import write_result  # noqa: E402
 from skygrip_agents.learning import build_model, load_hyperparams, make_training_env  # noqa: E402
 from skygrip_env import wrap_observations  # noqa: E402
 
@@ -146,7 +146,7 @@ def main(argv: list[str] | None = None) -> dict:
            "machine": {"cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
                        "python": platform.python_version(), "torch": torch.__version__},
            "seconds": round(time.perf_counter() - began, 1)}
-    write_json(args.json, out)
+    write_result(args.json, out, seeds={"first": args.seed}, wall_seconds=out["seconds"])
     print(f"wrote {args.json}")
     return out
 

@@ -33,7 +33,7 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 import skygrip_env  # noqa: E402
-from skygrip_agents.common import write_json  # noqa: E402
+from skygrip_agents.common import write_result  # noqa: E402
 from skygrip_env import robot_spec as spec  # noqa: E402
 
 _STATE = mujoco.mjtState.mjSTATE_INTEGRATION
@@ -186,7 +186,8 @@ def main(argv: list[str] | None = None) -> dict:
         row["ratios"] = ratios
         cells += ["-" if v is None else f"{v:.2f}x" for v in ratios.values()]
         print("| " + " | ".join(str(c) for c in cells) + " |")
-    write_json(args.json, report)
+    write_result(args.json, report, seeds={"first": 100, "repeats": args.repeats},
+                 wall_seconds=report["wall_seconds"])
     print(f"wrote {args.json} ({report['wall_seconds']:.0f} s)")
     return report
 

@@ -1,11 +1,11 @@
-"""What ``skygrip-evaluate`` writes: the summary JSON, per-episode logs, plots and the video."""
+"""What ``skygrip-evaluate`` writes: the summary JSON (with its provenance), per-episode logs, plots and the video."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-from skygrip_agents.common.files import write_json
+from skygrip_agents.common import write_json, write_result
 from skygrip_agents.evaluation import Evaluation, write_video
 from skygrip_agents.plots import plot_episodes, plot_missions
 
@@ -22,7 +22,8 @@ def save_outputs(run: Evaluation, summary: dict[str, Any], json_path: Path | Non
         for log in run.logs:
             write_json(Path(log_dir) / f"episode_{log.seed}.json", log.__dict__, indent=None)
     if json_path:
-        written.append(write_json(json_path, summary))
+        written.append(write_result(json_path, summary, wall_seconds=summary.get("wall_seconds"),
+                                    seeds={"first": summary.get("seed"), "episodes": summary.get("episodes")}))
     if plot_dir:
         written += plot_episodes(run.logs, run.results, Path(plot_dir), threshold=run.success_threshold)
         if run.logs and run.logs[0].mission:

@@ -112,7 +112,8 @@ def test_cli_expert_end_to_end(tmp_path):
 
 @pytest.mark.slow
 def test_workers_give_the_serial_results(tmp_path):
-    """--workers 2 (spawned processes) writes the JSON and logs of --workers 1, wall time aside."""
+    """--workers 2 (spawned processes) writes the JSON and logs of --workers 1, wall time and
+    provenance aside."""
     outputs = {}
     for workers in ("1", "2"):
         out = tmp_path / workers
@@ -122,6 +123,9 @@ def test_workers_give_the_serial_results(tmp_path):
         assert result.returncode == 0, result.stderr
         summary = json.loads((out / "s.json").read_text())
         summary.pop("wall_seconds")
+        provenance = summary.pop("provenance")  # the command and the date differ
+        assert f"--workers {workers}" in provenance["command"]
+        assert provenance["seeds"] == {"first": 100000, "episodes": 4}
         logs = {p.name: p.read_text() for p in sorted((out / "logs").glob("*.json"))}
         outputs[workers] = (summary, logs)
     serial, parallel = outputs["1"], outputs["2"]

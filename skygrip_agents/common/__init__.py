@@ -16,7 +16,7 @@ from skygrip_agents.common.arguments import (
 )
 from skygrip_agents.common.files import write_atomic, write_json
 from skygrip_agents.common.literals import literal_value, parse_pairs
-from skygrip_agents.common.provenance import file_hashes, provenance, sha256, with_provenance
+from skygrip_agents.common.provenance import file_hashes, provenance, sha256, with_provenance, write_result
 from skygrip_agents.common.seeds import REPORT_SEEDS, check_development_seeds
 from skygrip_agents.common.settings import Settings, settings_table
 from skygrip_agents.common.validation import FINITE, above, below, check_real, errors_as
@@ -26,5 +26,5 @@ __all__ = [
     "SB3Predict", "Settings",
     "above", "add_env_arguments", "below", "check_development_seeds", "check_real", "errors_as", "exit_on_error",
     "file_hashes", "literal_value", "parse_env_kwargs", "parse_pairs", "positive_int", "provenance",
-    "settings_table", "sha256", "with_provenance", "write_atomic", "write_json",
+    "settings_table", "sha256", "with_provenance", "write_atomic", "write_json", "write_result",
 ]

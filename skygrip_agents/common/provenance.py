@@ -23,7 +23,10 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
-__all__ = ["PACKAGES", "cpu_model", "file_hashes", "git_state", "provenance", "sha256", "with_provenance"]
+from skygrip_agents.common.files import write_json
+
+__all__ = ["PACKAGES", "cpu_model", "file_hashes", "git_state", "provenance", "sha256", "with_provenance",
+           "write_result"]
 
 #: the distributions whose versions a result records (those not installed are left out).
 PACKAGES = ("skygrip", "mujoco", "numpy", "gymnasium", "stable-baselines3", "torch", "numba", "minari")
@@ -107,3 +110,9 @@ def file_hashes(folder: Path, skip: Iterable[str] = ("provenance.yml",)) -> dict
     """name -> sha256 of every file in ``folder`` (not in sub-folders), sorted, except ``skip``."""
     skip = set(skip)
     return {p.name: sha256(p) for p in sorted(Path(folder).iterdir()) if p.is_file() and p.name not in skip}
+
+
+def write_result(path: Path, result: Mapping[str, Any], **kwargs: Any) -> Path:
+    """Write a result file: ``result`` with its :func:`provenance` (``kwargs`` are its arguments:
+    ``seeds``, ``wall_seconds``) as JSON, atomically."""
+    return write_json(Path(path), with_provenance(result, **kwargs))
