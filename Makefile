@@ -5,7 +5,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 export MUJOCO_GL ?= egl
 
-.PHONY: demo test bench lint clean venv
+.PHONY: demo test bench lint docs clean venv
 
 venv: $(STAMP)
 
@@ -28,8 +28,13 @@ bench: $(STAMP)
 	$(PY) benchmarks/env_speed.py
 	$(PY) benchmarks/mppi_speed.py
 
+# the docs site: regenerate the generated pages, then build it (strict: a broken link fails) into site/
+docs: $(STAMP)
+	$(PY) scripts/make_docs.py
+	$(PY) -m mkdocs build --strict
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 clean:
-	rm -rf $(VENV) runs build dist *.egg-info
+	rm -rf $(VENV) runs build dist site *.egg-info

@@ -4,7 +4,7 @@
 
 Run it before and after a refactoring that must not change behaviour: equal
 hashes mean bit-identical actions and rewards, and identical evaluation figures
-(the JSON, less its wall time, is kept for a diff of the keys both runs have).
+(the JSON, less its wall time and provenance, is kept for a diff of the keys both runs have).
 
 The action cases cover every agent kind the registry builds: the expert in every
 obs mode (it flies the rates interface only), both detectors and a faulty env;
@@ -65,7 +65,8 @@ EVALUATIONS = [["--env", env_id] for env_id in skygrip_env.TASK_IDS] + [
     ["--env", ALIGN, "--agent", "expert:solve_every=2", "--env-kwargs", "wind_speed=2.0", "gust_std=1.5"],
     ["--env", MISSION, "--env-kwargs", "num_flowers=2"],
 ]
-_WALL_KEYS = {"wall_seconds"}
+# what differs between two runs of the same code: wall times and the provenance (date, command, commit)
+_WALL_KEYS = {"wall_seconds", "provenance"}
 
 
 def action_hash(env_id: str, kwargs: dict, agent_name: str, perception: str, seed: int, steps: int) -> str:

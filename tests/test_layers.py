@@ -28,7 +28,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGE = ROOT / "skygrip_agents"
 LAYERS = ["common", "control", "perception", "expert", "mission", "evaluation", "learning",
-          "registry|plots|outputs", "cli"]
+          "registry|plots|outputs|reports", "cli"]
 RANK = {name: rank for rank, group in enumerate(LAYERS) for name in group.split("|")}
 #: What a function may import lazily: heavy or optional packages, the stdlib's importlib.
 LAZY_OK = {"torch", "stable_baselines3", "sb3_contrib", "minari", "yaml", "tqdm", "matplotlib", "imageio",
