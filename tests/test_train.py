@@ -271,3 +271,34 @@ def test_fine_features_recipe_trains_and_scores(tmp_path):
     with pytest.raises(ConfigError, match="obs_mode='state'"):
         train("ppo", ENV, out=tmp_path / "bad", hyperparams=recipe, env_kwargs={"obs_mode": "goal"},
               progress=False, **TINY_KWARGS)
+
+
+def test_frame_stack_recipe_trains_and_the_agent_stacks_as_training_did(tmp_path):
+    """``frame_stack: 3``: the model reads three normalized observations; SB3Agent, fed the raw
+    env's observations one at a time, gives the actions of the model on SB3's own
+    VecFrameStack(VecNormalize(env)) of the same steps, and forgets its frames on reset."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecFrameStack, VecNormalize
+
+    from skygrip_env import state_layout
+
+    recipe = tmp_path / "ppo.yml"
+    recipe.write_text(yaml.safe_dump({"default": {"policy": "MlpPolicy", "n_steps": 64, "batch_size": 64,
+                                                  "normalize": True, "frame_stack": 3}}))
+    run = train("ppo", ENV, seed=0, out=tmp_path, hyperparams=recipe, progress=False, **TINY_KWARGS)
+    agent = SB3Agent(str(run / "model.zip"))
+    assert agent.frame_stack == 3 and not agent.stateless
+    assert agent.model.observation_space.shape == (3 * state_layout("state").size,)
+    venv = VecNormalize.load(str(run / "vecnormalize_final.pkl"), DummyVecEnv([lambda: gym.make(ENV)]))
+    venv.training, venv.norm_reward = False, False
+    stacked = VecFrameStack(venv, 3)
+    for _ in range(2):  # the second pass after reset: the agent starts from zeros again
+        stacked.seed(4)
+        obs = stacked.reset()
+        agent.reset(4)
+        for _ in range(6):
+            expected, _ = agent.model.predict(obs, deterministic=True)
+            np.testing.assert_allclose(agent.act(venv.get_original_obs()[0]), expected[0], rtol=1e-5, atol=1e-6)
+            obs, *_ = stacked.step(expected)
+    recipe.write_text(yaml.safe_dump({"default": {"frame_stack": 0}}))
+    with pytest.raises(ConfigError, match="frame_stack=0"):
+        train("ppo", ENV, out=tmp_path / "bad", hyperparams=recipe, progress=False, **TINY_KWARGS)

@@ -52,12 +52,13 @@ class SyncNormalizeEval(EvalCallback):
     """EvalCallback whose eval env shares the training env's observation statistics.
 
     ``train_env`` and ``eval_env`` are VecNormalize wrappers, or ``train_env`` is None
-    (no normalization).
+    (no normalization). ``normalized_eval_env`` is the eval env's VecNormalize when another
+    wrapper (a ``VecFrameStack``) is around it (default: ``eval_env`` itself).
     """
 
-    def __init__(self, eval_env, train_env=None, **kwargs) -> None:
+    def __init__(self, eval_env, train_env=None, normalized_eval_env=None, **kwargs) -> None:
         super().__init__(eval_env, **kwargs)
-        self._normalized_eval_env = eval_env
+        self._normalized_eval_env = eval_env if normalized_eval_env is None else normalized_eval_env
         self._train_env = train_env
 
     def continue_from(self, evaluations: Path) -> None:

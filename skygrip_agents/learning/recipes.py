@@ -17,15 +17,27 @@ from typing import Any
 
 from skygrip_env import ConfigError
 
-__all__ = ["RECIPES", "RUN_KEYS", "SCHEDULE_KEYS", "load_hyperparams", "parse_policy_kwargs", "parse_schedule",
-           "recipe_path"]
+__all__ = ["MAX_FRAME_STACK", "RECIPES", "RUN_KEYS", "SCHEDULE_KEYS", "check_frame_stack", "load_hyperparams",
+           "parse_policy_kwargs", "parse_schedule", "recipe_path"]
 
 #: The packaged recipes folder (a Traversable: a folder on disk, or inside a zip).
 RECIPES = resources.files("skygrip_agents.learning") / "recipes"
 #: The keys of a recipe that configure the run, not the stable-baselines3 model.
 RUN_KEYS = ("policy", "n_envs", "total_timesteps", "normalize", "her", "env_kwargs", "checkpoint_freq",
             "obs_frame", "fine_features", "select_checkpoint", "curriculum", "torch_threads",
-            "eval_freq")
+            "eval_freq", "frame_stack")
+
+#: The most observations a recipe's ``frame_stack`` may stack.
+MAX_FRAME_STACK = 16
+
+
+def check_frame_stack(value: Any) -> int:
+    """A recipe's ``frame_stack``: the model reads the last N (normalized) observations, the current
+    one last, zeros before the episode's start (stable-baselines3's ``VecFrameStack``); 1 = off."""
+    if isinstance(value, bool) or not isinstance(value, int) or not 1 <= value <= MAX_FRAME_STACK:
+        raise ConfigError(f"frame_stack={value!r} in the hyperparameters must be an integer in "
+                          f"[1, {MAX_FRAME_STACK}] (1: the current observation only)")
+    return value
 
 
 #: The stable-baselines3 arguments that take a schedule: ``lin_X`` in a recipe falls linearly from X to 0.

@@ -14,6 +14,7 @@ import numpy as np
 
 from skygrip_agents.common.agent import SB3Predict
 from skygrip_agents.learning.policy_inputs import PolicyInputs, aim_short
+from skygrip_agents.learning.recipes import check_frame_stack
 from skygrip_env import ConfigError, fine_features, heading_frame_obs
 
 __all__ = ["ALGOS", "SB3Agent", "SB3Model", "algo_class"]
@@ -51,7 +52,9 @@ class SB3Agent(SB3Predict):
     observations through :func:`skygrip_env.heading_frame_obs` first, ``fine_features: true``
     then through :func:`skygrip_env.fine_features`, as in training (the env itself stays the
     default one); a ``hold_margin`` (m) moves the target fed to the model that far out along
-    the flower's normal (state observations only).
+    the flower's normal (state observations only); ``frame_stack: N`` feeds it the last N
+    normalized observations, the current one last and zeros before the episode's start, as
+    stable-baselines3's ``VecFrameStack`` did in training (the agent then keeps them: one env).
 
     ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
     folder's ``args.yml`` (written by train.py), else PPO is assumed. The statistics
@@ -92,6 +95,9 @@ class SB3Agent(SB3Predict):
         self.inputs = _inputs_of(Path(path))
         self.obs_frame, self.fine_features = self.inputs.obs_frame, self.inputs.fine_features
         self.hold_margin = self.inputs.hold_margin
+        self.frame_stack = _frame_stack_of(Path(path))
+        self.stateless = self.frame_stack == 1
+        self._frames: list[np.ndarray] = []
         self._normalize = None
         if stats is True:
             name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
@@ -106,7 +112,7 @@ class SB3Agent(SB3Predict):
                                   f"{type(exc).__name__}: {exc}") from exc
 
     def reset(self, seed: int | None = None) -> None:
-        pass
+        self._frames = []
 
     def act(self, obs) -> np.ndarray:
         if self.hold_margin:
@@ -119,6 +125,12 @@ class SB3Agent(SB3Predict):
             obs = fine_features(obs)
         if self._normalize is not None:
             obs = self._normalize.normalize_obs(obs)
+        if self.frame_stack > 1:
+            obs = np.asarray(obs, dtype=np.float32)
+            past = self._frames or [np.zeros_like(obs)] * (self.frame_stack - 1)
+            self._frames = [*past[1 - self.frame_stack:], obs]
+            obs = np.concatenate(self._frames, axis=-1)
+            self._frames.pop(0)
         action, _ = self.model.predict(obs, deterministic=True)
         return action
 
@@ -160,6 +172,17 @@ def _inputs_of(model_path: Path) -> PolicyInputs:
     params = _read_yaml(config)
     try:
         return PolicyInputs.of(params if isinstance(params, dict) else {})
+    except ConfigError as exc:
+        raise ConfigError(f"{config}: {exc}") from exc
+
+
+def _frame_stack_of(model_path: Path) -> int:
+    """The ``frame_stack`` in the ``config.yml`` beside ``model_path`` (1 without one)."""
+    config = model_path.with_name("config.yml")
+    params = _read_yaml(config) if config.is_file() else None
+    value = params.get("frame_stack", 1) if isinstance(params, dict) else 1
+    try:
+        return check_frame_stack(value)
     except ConfigError as exc:
         raise ConfigError(f"{config}: {exc}") from exc
 

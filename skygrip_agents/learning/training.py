@@ -10,7 +10,9 @@ observations are normalized), ``evaluations.npz``, ``config.yml`` (the merged
 hyperparameters) and ``args.yml``. ``obs_frame: heading`` in the hyperparameters
 wraps every env in :class:`skygrip_env.HeadingFrame` and ``fine_features: true``
 (``obs_mode="state"`` only) appends :class:`skygrip_env.FineFeatures` after it (the
-saved policy applies the same transforms when evaluate.py loads it). ``curriculum:
+saved policy applies the same transforms when evaluate.py loads it); ``frame_stack: N`` feeds the
+model the last N normalized observations (SB3's ``VecFrameStack``; the saved policy stacks them
+the same way). ``curriculum:
 {start, step, success, episodes}`` starts the training envs at ``start_spread=start``
 and widens it as their episodes succeed
 (:class:`skygrip_agents.learning.callbacks.StartSpreadCurriculum`, ``RUN/curriculum.yml``);
@@ -30,7 +32,7 @@ import yaml
 from stable_baselines3 import HerReplayBuffer
 from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback
 from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import SubprocVecEnv, VecNormalize
+from stable_baselines3.common.vec_env import SubprocVecEnv, VecFrameStack, VecNormalize
 
 import skygrip_env  # noqa: F401  (registers the ids)
 from skygrip_agents.common.seeds import check_development_seeds
@@ -44,7 +46,13 @@ from skygrip_agents.learning.callbacks import (
     WallClock,
     check_curriculum,
 )
-from skygrip_agents.learning.recipes import RUN_KEYS, load_hyperparams, parse_policy_kwargs, parse_schedule
+from skygrip_agents.learning.recipes import (
+    RUN_KEYS,
+    check_frame_stack,
+    load_hyperparams,
+    parse_policy_kwargs,
+    parse_schedule,
+)
 from skygrip_agents.learning.runs import latest_checkpoint, next_run_dir, write_records
 from skygrip_agents.learning.sb3 import ALGOS, algo_class
 from skygrip_agents.learning.selection import select_checkpoint
@@ -155,6 +163,9 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     if fine and env_kwargs.get("obs_mode", "state") != "state":
         raise ConfigError(f"fine_features: true needs obs_mode='state'; the recipe has "
                           f"obs_mode={env_kwargs.get('obs_mode')!r}")
+    frame_stack = check_frame_stack(params.get("frame_stack", 1))
+    if frame_stack > 1 and (her or env_kwargs.get("obs_mode", "state") != "state"):
+        raise ConfigError(f"frame_stack: {frame_stack} needs obs_mode='state' (not HER, not rgbd)")
     n_envs = int(params.get("n_envs", 1))
     torch_threads = params.get("torch_threads", 1)
     if isinstance(torch_threads, bool) or not isinstance(torch_threads, int) or torch_threads < 1:
@@ -172,6 +183,9 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         env = VecNormalize.load(str(stats), env) if stats else \
             VecNormalize(env, norm_obs=True, norm_reward=True, gamma=params.get("gamma", 0.99))
         eval_env = VecNormalize(eval_env, norm_obs=True, norm_reward=False, training=False)
+    normalized, normalized_eval = (env, eval_env) if normalize else (None, None)
+    if frame_stack > 1:  # the last frame_stack normalized observations, as SB3Agent stacks them
+        env, eval_env = VecFrameStack(env, frame_stack), VecFrameStack(eval_env, frame_stack)
     tensorboard = str(run / "tb") if _has_tensorboard() else None
     if checkpoint is not None:
         model = algo_class(algo).load(checkpoint, env=env, device="cpu", tensorboard_log=tensorboard)
@@ -180,11 +194,11 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     total = int(params["total_timesteps"])
     every = int(checkpoint_freq or params.get("checkpoint_freq", max(total // 4, 1)))
     callbacks = [
-        SyncNormalizeEval(eval_env, env if normalize else None, best_model_save_path=str(run),
+        SyncNormalizeEval(eval_env, normalized, normalized_eval_env=normalized_eval,
+                          best_model_save_path=str(run),
                           log_path=str(run), eval_freq=max(eval_freq // n_envs, 1),
                           n_eval_episodes=eval_episodes, deterministic=True,
-                          callback_on_new_best=SaveNormalizeWithBest(env if normalize else None,
-                                                                     run / "vecnormalize.pkl")),
+                          callback_on_new_best=SaveNormalizeWithBest(normalized, run / "vecnormalize.pkl")),
         CheckpointCallback(save_freq=max(every // n_envs, 1), save_path=str(run / "checkpoints"),
                            save_vecnormalize=normalize),
     ]
@@ -212,7 +226,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
     wall = time.perf_counter() - start
     model.save(run / "model")
     if normalize:  # the final model's statistics, beside model.zip
-        env.save(str(run / "vecnormalize_final.pkl"))
+        normalized.save(str(run / "vecnormalize_final.pkl"))
     steps = model.num_timesteps - done
     timing = {"wall_seconds": round(wall, 1), "env_steps": int(steps),
               "env_steps_per_second": round(steps / max(wall, 1e-9), 1), "n_envs": n_envs,
