@@ -302,3 +302,22 @@ def test_frame_stack_recipe_trains_and_the_agent_stacks_as_training_did(tmp_path
     recipe.write_text(yaml.safe_dump({"default": {"frame_stack": 0}}))
     with pytest.raises(ConfigError, match="frame_stack=0"):
         train("ppo", ENV, out=tmp_path / "bad", hyperparams=recipe, progress=False, **TINY_KWARGS)
+
+
+def test_recurrent_ppo_trains_and_its_agent_keeps_the_lstm_state_per_episode(tmp_path):
+    """``--algo ppo_lstm`` (sb3-contrib's RecurrentPPO): the agent carries the LSTM state through
+    an episode, so the same observation acts differently later in it, and reset starts it over."""
+    recipe = tmp_path / "ppo_lstm.yml"
+    recipe.write_text(yaml.safe_dump({"default": {"policy": "MlpLstmPolicy", "n_steps": 64, "batch_size": 64,
+                                                  "normalize": True,
+                                                  "policy_kwargs": "dict(lstm_hidden_size=8, net_arch=[16])"}}))
+    run = train("ppo_lstm", ENV, seed=0, out=tmp_path, hyperparams=recipe, progress=False, **TINY_KWARGS)
+    agent = SB3Agent(str(run / "model.zip"))
+    assert type(agent.model).__name__ == "RecurrentPPO" and agent.recurrent and not agent.stateless
+    obs, _ = gym.make(ENV).reset(seed=2)
+    first = [agent.act(obs) for _ in range(3)]
+    agent.reset(2)
+    again = [agent.act(obs) for _ in range(3)]
+    for a, b in zip(first, again, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(first[0], first[2])  # the state carried over changed the action

@@ -1,6 +1,7 @@
 """stable-baselines3 models as agents: a saved model (with its VecNormalize statistics) played on the env.
 
-stable-baselines3 (and sb3-contrib, for TQC) are the ``train`` extra: imported on first use.
+stable-baselines3 (and sb3-contrib, for TQC and the recurrent PPO, ``ppo_lstm``) are the ``train``
+extra: imported on first use.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from skygrip_env import ConfigError, fine_features, heading_frame_obs
 
 __all__ = ["ALGOS", "SB3Agent", "SB3Model", "algo_class"]
 
-ALGOS = ("ppo", "sac", "td3", "tqc")  # tqc: sb3-contrib
+ALGOS = ("ppo", "sac", "td3", "tqc", "ppo_lstm")  # tqc and ppo_lstm (RecurrentPPO, rl-zoo's name): sb3-contrib
+_CONTRIB = {"tqc": "TQC", "ppo_lstm": "RecurrentPPO"}
 
 #: What an SB3 model loads without for playing: an off-policy model's replay buffer is not rebuilt
 #: (a HER buffer would need the training env; SB3 otherwise asserts "You must pass an environment").
@@ -28,13 +30,13 @@ _PLAY_ONLY = {"replay_buffer_class": None, "replay_buffer_kwargs": {}, "buffer_s
 
 
 def algo_class(algo: str):
-    """The stable-baselines3 (or sb3-contrib, for ``tqc``) class of ``algo``."""
-    if algo == "tqc":
+    """The stable-baselines3 (or sb3-contrib, for ``tqc`` and ``ppo_lstm``) class of ``algo``."""
+    if algo in _CONTRIB:
         try:
-            from sb3_contrib import TQC  # optional (the train extra)
+            import sb3_contrib  # optional (the train extra)
         except ImportError as exc:
-            raise ConfigError("algo='tqc' needs sb3-contrib (pip install sb3-contrib)") from exc
-        return TQC
+            raise ConfigError(f"algo={algo!r} needs sb3-contrib (pip install sb3-contrib)") from exc
+        return getattr(sb3_contrib, _CONTRIB[algo])
     import stable_baselines3 as sb3  # optional (the train extra)
 
     cls = getattr(sb3, algo.upper(), None)  # any stable-baselines3 algorithm loads (a2c, ddpg, ...)
@@ -55,6 +57,7 @@ class SB3Agent(SB3Predict):
     the flower's normal (state observations only); ``frame_stack: N`` feeds it the last N
     normalized observations, the current one last and zeros before the episode's start, as
     stable-baselines3's ``VecFrameStack`` did in training (the agent then keeps them: one env).
+    A recurrent model (``ppo_lstm``) keeps its LSTM state over the episode (``reset`` clears it).
 
     ``spec`` is ``PATH`` or ``ALGO:PATH``; without ALGO it is read from the run
     folder's ``args.yml`` (written by train.py), else PPO is assumed. The statistics
@@ -96,8 +99,10 @@ class SB3Agent(SB3Predict):
         self.obs_frame, self.fine_features = self.inputs.obs_frame, self.inputs.fine_features
         self.hold_margin = self.inputs.hold_margin
         self.frame_stack = _frame_stack_of(Path(path))
-        self.stateless = self.frame_stack == 1
+        self.recurrent = self.algo == "ppo_lstm"
+        self.stateless = self.frame_stack == 1 and not self.recurrent
         self._frames: list[np.ndarray] = []
+        self._lstm_state, self._episode_start = None, True
         self._normalize = None
         if stats is True:
             name = "vecnormalize_final.pkl" if Path(path).stem == "model" else "vecnormalize.pkl"
@@ -113,6 +118,7 @@ class SB3Agent(SB3Predict):
 
     def reset(self, seed: int | None = None) -> None:
         self._frames = []
+        self._lstm_state, self._episode_start = None, True
 
     def act(self, obs) -> np.ndarray:
         if self.hold_margin:
@@ -131,6 +137,11 @@ class SB3Agent(SB3Predict):
             self._frames = [*past[1 - self.frame_stack:], obs]
             obs = np.concatenate(self._frames, axis=-1)
             self._frames.pop(0)
+        if self.recurrent:
+            action, self._lstm_state = self.model.predict(obs, state=self._lstm_state, deterministic=True,
+                                                          episode_start=np.array([self._episode_start]))
+            self._episode_start = False
+            return action
         action, _ = self.model.predict(obs, deterministic=True)
         return action
 
@@ -197,4 +208,4 @@ def _obs_mode_of(obs) -> str:
 def _is_algo(name: str) -> bool:
     import stable_baselines3 as sb3  # the train extra
 
-    return name.lower() == "tqc" or isinstance(getattr(sb3, name.upper(), None), type)
+    return name.lower() in _CONTRIB or isinstance(getattr(sb3, name.upper(), None), type)

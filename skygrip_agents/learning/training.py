@@ -153,7 +153,7 @@ def train(algo: str = "ppo", env_id: str = "SkyGrip-Align-v0", *, env_kwargs: di
         raise ConfigError("a recipe with a curriculum sets start_spread itself; drop start_spread="
                           f"{env_kwargs['start_spread']!r} from env_kwargs")
     her = her or bool(params.get("her", False))
-    if her and (algo == "ppo" or env_kwargs.get("obs_mode") != "goal"):
+    if her and (algo in ("ppo", "ppo_lstm") or env_kwargs.get("obs_mode") != "goal"):
         raise ConfigError("--her needs --algo sac|td3|tqc and --env-kwargs obs_mode=goal")
 
     obs_frame = check_obs_frame(str(params.get("obs_frame", "world")))
