@@ -26,6 +26,9 @@ SkyGrip-Hover-v0:
 SkyGrip-Align-v0:
   total_timesteps: 1600000
   obs_frame: heading
+  # the last 4 observations (80 ms): under 40 ms action latency the policy without them touched the
+  # flower in most episodes; with them it holds (development seeds; 16 observations did worse)
+  frame_stack: 4
   # picked on development seeds under the same random faults, success less contacts
   select_checkpoint: {episodes: 100, seed: 7000, env_kwargs: {randomize_faults: true}}
   env_kwargs: {terminate_on_success: false, randomize_faults: true}
