@@ -1,7 +1,7 @@
 """Any agent under faults and disturbances: success, contacts, crashes, clearance, per condition.
 
     python benchmarks/faults.py [--agent expert] [--obs-mode state|rgbd] [--episodes 100]
-        [--seed 200000] [--workers N] [--only NAME ...] [--json PATH] [--plot PATH]
+        [--seed 200000] [--workers N] [--only NAME ...] [--envs ID ...] [--json PATH] [--plot PATH]
 
 Each condition is the envs' default settings plus the fault named in its row (the
 table of the fault-suite issue), on the report seeds. The expert (``--agent expert``, the
@@ -9,10 +9,11 @@ default) plays every row, in state observations or ``obs_mode="rgbd"`` where the
 camera one. Another agent (``--agent SPEC``: ``pretrained:rl``, ``shielded:pretrained:rl``,
 ``sb3:PATH``, ...) plays the rows of its observation mode: ``--obs-mode state`` (default: the
 state rows, the camera rows left out) or ``--obs-mode rgbd`` (every row, in rgbd: a camera-only
-agent). It prints success (Wilson 95%), flower contact and crash rates, the final-error
-median, the smallest end-effector clearance of any episode and, for a shielded agent, the
-share of steps the shield flew and of episodes it flew in; writes JSON and a bar chart, and
-says how long it ran. A contactless pollinator may fail to pollinate; it must not touch.
+agent); ``--envs`` keeps the rows of those env ids (a model trained on one env: ``sb3:PATH``).
+It prints success (Wilson 95%), flower contact and crash rates, the final-error median, the
+smallest end-effector clearance of any episode and, for a shielded agent, the share of steps
+the shield flew and of episodes it flew in; writes JSON and a bar chart, and says how long it
+ran. A contactless pollinator may fail to pollinate; it must not touch.
 """
 
 from __future__ import annotations
@@ -61,12 +62,14 @@ def conditions_for(agent: str, obs_mode: str | None) -> dict[str, tuple[dict, tu
 
 
 def run(episodes: int, seed: int, workers: int, only: list[str] | None, agent: str = "expert",
-        obs_mode: str | None = None) -> list[dict]:
+        obs_mode: str | None = None, envs: list[str] | None = None) -> list[dict]:
     rows = []
     for name, (kwargs, env_ids, target) in conditions_for(agent, obs_mode).items():
         if only and not any(o.lower() in name.lower() for o in only):
             continue
         for env_id in env_ids:
+            if envs and env_id not in envs:
+                continue
             played = evaluate(env_id, agent, episodes, seed, kwargs, workers=workers)
             s = summarize(env_id, agent, seed, played.results, played.wall_seconds)
             rows.append({"condition": name, "env": env_id, "agent": agent, "env_kwargs": kwargs,
@@ -123,6 +126,7 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=common.REPORT_SEEDS, help="first seed (report seeds: 200000 up)")
     p.add_argument("--workers", type=common.positive_int, default=default_workers())
     p.add_argument("--only", nargs="*", help="run the conditions whose name contains one of these")
+    p.add_argument("--envs", nargs="*", choices=(H, AP, AL), help="only the rows of these env ids")
     p.add_argument("--agent", default="expert", help="the agent spec (evaluate.py --agent), e.g. "
                                                       "shielded:pretrained:rl")
     p.add_argument("--obs-mode", choices=("state", "rgbd"),
@@ -141,10 +145,11 @@ def main() -> None:
     start = time.perf_counter()
     with common.exit_on_error():
         check_agent_name(args.agent)
-        rows = run(args.episodes, args.seed, args.workers, args.only, args.agent, args.obs_mode)
+        rows = run(args.episodes, args.seed, args.workers, args.only, args.agent, args.obs_mode, args.envs)
     wall = time.perf_counter() - start
     print(f"{len(rows)} rows, {args.episodes} episodes each from seed {args.seed}: {wall / 60:.1f} min")
-    common.write_result(args.json, {"agent": args.agent, "obs_mode": args.obs_mode, "episodes": args.episodes,
+    common.write_result(args.json, {"agent": args.agent, "obs_mode": args.obs_mode, "envs": args.envs,
+                                    "episodes": args.episodes,
                                     "seed": args.seed, "wall_seconds": wall, "rows": rows},
                         seeds={"first": args.seed, "episodes": args.episodes}, wall_seconds=wall)
     plot(rows, args.plot)

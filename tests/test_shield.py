@@ -97,3 +97,11 @@ def test_the_fault_table_plays_any_agent_and_reports_the_shield(tmp_path):
     assert rows == {("mass x1.2", "Hover"), ("mass x1.2", "Align"), ("action latency 40 ms", "Hover"),
                     ("action latency 40 ms", "Approach"), ("action latency 40 ms", "Align")}
     assert all("shield_override_rate" in r and r["env_kwargs"]["obs_mode"] == "state" for r in table["rows"])
+    # --envs keeps one env's rows (a model trained on it)
+    subprocess.run([sys.executable, str(Path(__file__).resolve().parents[1] / "benchmarks" / "faults.py"),
+                    "--agent", "zero", "--episodes", "1", "--seed", str(SEEDS), "--only", "mass", "latency",
+                    "--envs", "SkyGrip-Align-v0", "--workers", "1", "--json", str(out)],
+                   check=True, capture_output=True)
+    table = json.loads(out.read_text())
+    assert {(r["condition"], r["env"]) for r in table["rows"]} == {("mass x1.2", "SkyGrip-Align-v0"),
+                                                                    ("action latency 40 ms", "SkyGrip-Align-v0")}
