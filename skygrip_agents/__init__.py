@@ -48,7 +48,7 @@ from skygrip_agents.learning import pretrained_agent
 from skygrip_agents.mission import ClassicalExpert, MissionExpert, MissionSettings, classical_expert
 from skygrip_agents.outputs import save_outputs
 from skygrip_agents.registry import AGENT_KINDS, AgentSpec, check_agent_name, evaluate, make_agent
-from skygrip_agents.reports import headline_tables, results_page
+from skygrip_agents.reports import fault_tables, headline_tables, results_page
 
 __version__ = "0.3.0"
 __all__ = [
@@ -63,6 +63,6 @@ __all__ = [
     # shipped policies
     "available_policies", "pretrained_agent",
     # the published tables, from result files
-    "headline_tables", "results_page",
+    "fault_tables", "headline_tables", "results_page",
     "__version__",
 ]

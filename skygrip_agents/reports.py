@@ -7,6 +7,7 @@ Sources, all committed:
 * ``results/rl_baselines_*.json`` (``benchmarks/rl_baselines.py``: the three-seed recipe rows
   and, beside them, the expert from the state on the same seeds);
 * ``results/expert_<obs>_<env>.json`` (evaluate.py's summary of the expert; optional);
+* ``results/faults_*.json`` (``benchmarks/faults.py``: an agent's fault table);
 * ``results/vector_speed*.json`` and ``results/train_speed*.json`` (the speed benchmarks).
 
 Each table names the file of every row and the seeds it was played on, so a reader can
@@ -28,7 +29,7 @@ from skygrip_agents.common import REPORT_SEEDS
 from skygrip_agents.learning import available, policy_dir
 from skygrip_env import ENV_IDS
 
-__all__ = ["headline_tables", "results_page"]
+__all__ = ["fault_tables", "headline_tables", "results_page"]
 
 #: the one-flower envs of the headline table, and the learned agents shown per env (shipped name, label).
 HEADLINE_ENVS = tuple(e for e in ENV_IDS if "Pollinate" not in e)
@@ -172,6 +173,31 @@ def headline_tables(root: Path) -> str:
     return "\n\n".join(parts) + "\n"
 
 
+def fault_tables(root: Path) -> str:
+    """One table per ``results/faults_*.json``: the agent's rows of the fault table."""
+    root = Path(root).resolve()
+    parts = []
+    for path in sorted((root / "results").glob("faults_*.json")):
+        report = _load(path) or {}
+        rows = report.get("rows", [])
+        shielded = any("shield_override_rate" in r for r in rows)
+        header = ("| condition | env | success (Wilson 95%) | flower contact | crash | final EE error median | "
+                  "min clearance |" + (" shield flew (steps, episodes) |" if shielded else ""))
+        lines = [header, "|" + "---|" * (7 + shielded)]
+        for r in rows:
+            line = (f"| {r['condition']} | {r['env'].split('-')[1]} | {_pct(r['success_rate'])}"
+                    f"{_ci(r.get('success_ci95'))} | {_pct(r['flower_contact_rate'])} | {_pct(r['crash_rate'])} | "
+                    f"{_cm(r['ee_error_final_median_m'])} | {_cm(r['ee_clearance_min_m'])} |")
+            if shielded:
+                line += (f" {100 * r.get('shield_override_rate', 0):.1f}%, "
+                         f"{_pct(r.get('shield_override_episodes'))} |")
+            lines.append(line)
+        seeds = _block(report.get("seed"), report.get("episodes"))
+        parts.append(f"`{report.get('agent')}` — `{_rel(path, root)}`, {report.get('episodes')} episodes per row, "
+                     f"seeds {seeds}:\n\n" + "\n".join(lines))
+    return "\n\n".join(parts)
+
+
 def _speed_tables(root: Path) -> str:
     parts = []
     for path in sorted((root / "results").glob("vector_speed*.json")):
@@ -213,6 +239,14 @@ def results_page(root: Path) -> str:
         "## Headline",
         "",
         headline_tables(root),
+        "## Faults",
+        "",
+        "Each agent's rows of the fault table (`python benchmarks/faults.py --agent SPEC --envs ID "
+        "--episodes 100 --seed 200000 --json results/faults_NAME.json`): the env's default settings plus "
+        "the fault named in the row. A contactless pollinator may fail to pollinate; it must not touch.",
+        "",
+        fault_tables(root) or "No fault table in `results/` yet.",
+        "",
         "## Speed",
         "",
         "Measured on this project's 2-core machine, every path side by side in one run "

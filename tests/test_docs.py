@@ -79,3 +79,18 @@ def test_site_builds_strict(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "mkdocs", "build", "--strict", "--site-dir", str(tmp_path / "site")],
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr[-3000:]
+
+
+def test_fault_tables_render_each_row_of_a_fault_file(tmp_path):
+    from skygrip_agents import fault_tables
+
+    (tmp_path / "results").mkdir()
+    row = {"condition": "action latency 40 ms", "env": "SkyGrip-Align-v0", "success_rate": 0.93,
+           "success_ci95": [0.86, 0.97], "flower_contact_rate": 0.01, "crash_rate": 0.0,
+           "ee_error_final_median_m": 0.0188, "ee_clearance_min_m": 0.0054, "shield_override_rate": 0.028,
+           "shield_override_episodes": 0.2}
+    (tmp_path / "results" / "faults_x.json").write_text(json.dumps(
+        {"agent": "shielded:pretrained:rl_robust", "episodes": 100, "seed": 200000, "rows": [row]}))
+    table = fault_tables(tmp_path)
+    assert "| action latency 40 ms | Align | 93% (86–97%) | 1% | 0% | 1.88 cm | 0.54 cm | 2.8%, 20% |" in table
+    assert "200,000–200,099 (report)" in table and "`shielded:pretrained:rl_robust`" in table
