@@ -21,7 +21,8 @@ on it within 0.15 s (``skygrip_agents.learning.student.StudentAgent``); ``--trac
 
 Every shipped folder gets ``provenance.yml`` (:func:`write_provenance`): the run's own
 ``provenance.yml`` (the training command, commit and machine; null for runs older than it),
-the train.py command, the selection rule (a run's ``selected/selection.json``), the result
+the train.py command, the selection rule (a run's ``selected/selection.json``; ship ``RUN/selected``
+to ship the model it picked), the result
 file, this command's provenance and the sha256 of every file shipped, by name
 (``tests/test_ship_policy.py`` checks them).
 """
@@ -128,8 +129,10 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
     (out / "command.txt").write_text(command)
     if result is not None:
         shutil.copyfile(result, out / "result.json")
-    selection = run / "selected" / "selection.json"
-    write_provenance(out, training=_run_provenance(run), command=command.strip().splitlines(),
+    # a run's checkpoint picked on development seeds ships from RUN/selected/ (select_checkpoint)
+    trained = run.parent if run.name == "selected" else run
+    selection = trained / "selected" / "selection.json"
+    write_provenance(out, training=_run_provenance(trained), command=command.strip().splitlines(),
                      selection=_selection_rule(selection) if selection.is_file() else None,
                      result=str(result) if result is not None else None)
     if rl:
@@ -143,8 +146,16 @@ def ship(run: Path, rl: bool, result: Path | None, hold_margin: float | None = N
 
 
 def _run_provenance(run: Path) -> dict | None:
+    """The run's provenance.yml, with its wall time (train.py's whole call: ``timing.yml``) added."""
     path = run / "provenance.yml"
-    return yaml.safe_load(path.read_text()) if path.is_file() else None
+    if not path.is_file():
+        return None
+    record = yaml.safe_load(path.read_text())
+    timing = yaml.safe_load((run / "timing.yml").read_text()) if (run / "timing.yml").is_file() else {}
+    wall = (timing or {}).get("total_wall_seconds", (timing or {}).get("wall_seconds"))
+    if wall is not None:
+        record["wall_seconds"] = float(wall)
+    return record
 
 
 def _selection_rule(path: Path) -> dict:

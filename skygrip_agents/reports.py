@@ -33,7 +33,8 @@ __all__ = ["fault_tables", "headline_tables", "results_page"]
 
 #: the one-flower envs of the headline table, and the learned agents shown per env (shipped name, label).
 HEADLINE_ENVS = tuple(e for e in ENV_IDS if "Pollinate" not in e)
-LEARNED = (("rl", "best RL (`pretrained:rl`)"), ("bc", "BC (`pretrained:bc`)"),
+LEARNED = (("rl", "best RL (`pretrained:rl`)"), ("rl_robust", "RL under random faults (`pretrained:rl_robust`)"),
+           ("bc", "BC (`pretrained:bc`)"),
            ("dagger", "DAgger (`pretrained:dagger`)"), ("student", "camera-only student (`pretrained:student`)"))
 
 

@@ -181,7 +181,8 @@ def test_shipping_writes_provenance_with_the_runs_commit_and_file_hashes(tmp_pat
     assert trained["packages"]["mujoco"] and trained["machine"]["cores"] >= 1
     out = ship_policy.ship(run, rl=False, result=None, name="dagger_x")
     record = yaml.safe_load((out / "provenance.yml").read_text())
-    assert record["training"] == trained
+    timing = yaml.safe_load((run / "timing.yml").read_text())
+    assert record["training"] == {**trained, "wall_seconds": timing["wall_seconds"]}
     assert record["command"][0].startswith("python train.py --algo dagger --env SkyGrip-Hover-v0")
     assert set(record["files"]) == {p.name for p in out.iterdir()} - {"provenance.yml"}
     assert all(record["files"][name] == sha256(out / name) for name in record["files"])
