@@ -143,18 +143,25 @@ def test_a_student_ships_with_the_reflex_and_the_track_check(tmp_path, monkeypat
         ship_policy.ship(run, rl=False, result=None, track_check=True)
 
 
-def test_name_ships_under_its_own_name_and_rl_points_there(tmp_path, monkeypatch):
-    import pytest
-    import yaml
-
+def _hover_dagger_run(tmp_path: Path, monkeypatch) -> tuple[Path, Path]:
+    """(an empty policies folder ship_policy writes into, a one-round Hover DAgger run)."""
     from skygrip_agents.learning import train_dagger
-    from skygrip_env import ConfigError
 
     policies = tmp_path / "policies"
     policies.mkdir()
     (policies / "index.yml").write_text("# index\n")
     monkeypatch.setattr(ship_policy, "POLICIES", policies)
-    run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
+    return policies, train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs",
+                                  epochs=1)
+
+
+def test_name_ships_under_its_own_name_and_rl_points_there(tmp_path, monkeypatch):
+    import pytest
+    import yaml
+
+    from skygrip_env import ConfigError
+
+    policies, run = _hover_dagger_run(tmp_path, monkeypatch)
     (run / "args.yml").write_text(yaml.safe_dump({"algo": "dagger", "env": "SkyGrip-Hover-v0", "seed": 0}))
     out = ship_policy.ship(run, rl=True, result=None, name="rl_robust")
     assert out == policies / "SkyGrip-Hover-v0" / "rl_robust"
@@ -168,15 +175,10 @@ def test_shipping_writes_provenance_with_the_runs_commit_and_file_hashes(tmp_pat
     import yaml
 
     from skygrip_agents.common import sha256
-    from skygrip_agents.learning import train_dagger
 
-    policies = tmp_path / "policies"
-    policies.mkdir()
-    (policies / "index.yml").write_text("# index\n")
-    monkeypatch.setattr(ship_policy, "POLICIES", policies)
-    run = train_dagger("SkyGrip-Hover-v0", rounds=1, episodes_per_round=1, out=tmp_path / "runs", epochs=1)
+    _, run = _hover_dagger_run(tmp_path, monkeypatch)
     trained = yaml.safe_load((run / "provenance.yml").read_text())
-    assert trained["command"].split()[0] in ("python", "pytest") or trained["command"]
+    assert isinstance(trained["command"], str) and trained["command"]
     assert {"git", "packages", "machine", "python", "date"} <= set(trained)
     assert trained["packages"]["mujoco"] and trained["machine"]["cores"] >= 1
     out = ship_policy.ship(run, rl=False, result=None, name="dagger_x")
