@@ -7,6 +7,7 @@ extra: imported on first use.
 from __future__ import annotations
 
 import pickle
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -101,7 +102,7 @@ class SB3Agent(SB3Predict):
         self.frame_stack = _frame_stack_of(Path(path))
         self.recurrent = self.algo == "ppo_lstm"
         self.stateless = self.frame_stack == 1 and not self.recurrent
-        self._frames: list[np.ndarray] = []
+        self._frames: deque[np.ndarray] | None = None
         self._lstm_state, self._episode_start = None, True
         self._normalize = None
         if stats is True:
@@ -117,7 +118,7 @@ class SB3Agent(SB3Predict):
                                   f"{type(exc).__name__}: {exc}") from exc
 
     def reset(self, seed: int | None = None) -> None:
-        self._frames = []
+        self._frames = None
         self._lstm_state, self._episode_start = None, True
 
     def act(self, obs) -> np.ndarray:
@@ -133,16 +134,14 @@ class SB3Agent(SB3Predict):
             obs = self._normalize.normalize_obs(obs)
         if self.frame_stack > 1:
             obs = np.asarray(obs, dtype=np.float32)
-            past = self._frames or [np.zeros_like(obs)] * (self.frame_stack - 1)
-            self._frames = [*past[1 - self.frame_stack:], obs]
+            if self._frames is None:  # an episode's start: zeros before its first observation
+                self._frames = deque([np.zeros_like(obs)] * self.frame_stack, maxlen=self.frame_stack)
+            self._frames.append(obs)
             obs = np.concatenate(self._frames, axis=-1)
-            self._frames.pop(0)
-        if self.recurrent:
-            action, self._lstm_state = self.model.predict(obs, state=self._lstm_state, deterministic=True,
-                                                          episode_start=np.array([self._episode_start]))
-            self._episode_start = False
-            return action
-        action, _ = self.model.predict(obs, deterministic=True)
+        # a recurrent model's LSTM state comes back in the state (None for the others)
+        action, self._lstm_state = self.model.predict(obs, state=self._lstm_state, deterministic=True,
+                                                      episode_start=np.array([self._episode_start]))
+        self._episode_start = False
         return action
 
 
