@@ -234,8 +234,9 @@ def results_page(root: Path) -> str:
         "former report block, 100,000 up, predate the move of the block and are re-measured on the "
         "current one). Success with its Wilson 95% interval, the median final end-effector error and "
         "the share of episodes that touched the flower, 100 episodes per row unless its seeds say "
-        "otherwise. Training time is the run's wall time to the scored model on this project's 2-core "
-        "machine, where the run recorded it.",
+        "otherwise. Training time is the run's wall time on this project's 2-core machine (a recipe's "
+        "rows: to the scored model; a shipped policy: train.py's whole call, selection included), where "
+        "the run recorded it.",
         "",
         "## Headline",
         "",

@@ -94,3 +94,16 @@ def test_fault_tables_render_each_row_of_a_fault_file(tmp_path):
     table = fault_tables(tmp_path)
     assert "| action latency 40 ms | Align | 93% (86–97%) | 1% | 0% | 1.88 cm | 0.54 cm | 2.8%, 20% |" in table
     assert "200,000–200,099 (report)" in table and "`shielded:pretrained:rl_robust`" in table
+
+
+def test_every_table_has_a_header_row():
+    """A Markdown table's separator row (|---|) follows its header row, in the README and every page."""
+    problems = []
+    for page in [ROOT / "README.md", *sorted((ROOT / "docs").rglob("*.md"))]:
+        lines = page.read_text().splitlines()
+        for i, line in enumerate(lines):
+            if line.startswith("|---") or line.startswith("|-"):
+                before = lines[i - 1] if i else ""
+                if not before.startswith("|") or before.startswith("|-"):
+                    problems.append(f"{page.relative_to(ROOT)}:{i + 1}")
+    assert not problems, "tables without a header row: " + ", ".join(problems)
