@@ -57,6 +57,12 @@ def _ci(ci: Iterable[float] | None) -> str:
     return f" ({100 * lo:.0f}–{100 * hi:.0f}%)"
 
 
+def _figures(summary: dict[str, Any]) -> tuple[str, str, str]:
+    """(success with its interval, final error median, contact rate) of an evaluation summary."""
+    return (f"{_pct(summary['success_rate'])}{_ci(summary.get('success_ci95'))}",
+            _cm(summary["ee_error_final_median_m"]), _pct(summary["flower_contact_rate"]))
+
+
 def _block(first_seed: int | None, episodes: int | None) -> str:
     """The seeds a row was played on, and which block they belong to."""
     if first_seed is None:
@@ -83,9 +89,8 @@ def _expert_row(root: Path, env_id: str, obs: str) -> tuple[str, ...] | None:
     path = root / "results" / f"expert_{obs}_{short}.json"
     summary = _load(path)
     if summary is not None:
-        return (f"expert ({obs})", f"{_pct(summary['success_rate'])}{_ci(summary.get('success_ci95'))}",
-                _cm(summary["ee_error_final_median_m"]), _pct(summary["flower_contact_rate"]), "–",
-                _block(summary.get("seed"), summary.get("episodes")), f"`{_rel(path, root)}`")
+        return (f"expert ({obs})", *_figures(summary), "–", _block(summary.get("seed"), summary.get("episodes")),
+                f"`{_rel(path, root)}`")
     if obs != "state":
         return None
     for path in sorted((root / "results").glob("rl_baselines_*.json")):
@@ -93,9 +98,8 @@ def _expert_row(root: Path, env_id: str, obs: str) -> tuple[str, ...] | None:
         for row in report.get("expert", []):
             if row["env"] == env_id and not row.get("env_kwargs"):
                 seed = report.get("meta", {}).get("report_seed")
-                return (f"expert ({obs})", f"{_pct(row['success_rate'])}{_ci(row.get('success_ci95'))}",
-                        _cm(row["ee_error_final_median_m"]), _pct(row["flower_contact_rate"]), "–",
-                        _block(seed, row.get("episodes")), f"`{_rel(path, root)}` (`expert`)")
+                return (f"expert ({obs})", *_figures(row), "–", _block(seed, row.get("episodes")),
+                        f"`{_rel(path, root)}` (`expert`)")
     return None
 
 
@@ -117,10 +121,8 @@ def _learned_rows(root: Path, env_id: str) -> list[tuple[str, ...]]:
         if summary is None:
             continue
         obs = "rgbd" if name == "student" else "state"
-        rows.append((f"{label}, {obs}", f"{_pct(summary['success_rate'])}{_ci(summary.get('success_ci95'))}",
-                     _cm(summary["ee_error_final_median_m"]), _pct(summary["flower_contact_rate"]),
-                     _training_time(folder), _block(summary.get("seed"), summary.get("episodes")),
-                     f"`{_rel(folder / 'result.json', root)}`"))
+        rows.append((f"{label}, {obs}", *_figures(summary), _training_time(folder),
+                     _block(summary.get("seed"), summary.get("episodes")), f"`{_rel(folder / 'result.json', root)}`"))
     return rows
 
 
