@@ -129,9 +129,11 @@ def _rollouts(env_id: str, env_kwargs: dict, expert_settings, learner, beta: flo
             label = expert.act(obs)
             episode.append(obs)
             labels.append(label)
-            # the learner sees every step (its history must hold what was flown), acting or not
-            proposal = None if learner is None else learner.act(obs)
-            action = label if learner is None or rng.random() < beta else proposal
+            expert_flies = learner is None or rng.random() < beta
+            # a learner with a history sees every step (its past must hold what was flown), acting or not
+            if learner is not None and not (expert_flies and learner.stateless):
+                proposal = learner.act(obs)
+            action = label if expert_flies else proposal
             expert.applied(action)  # its observer must see what was flown, not its own proposal
             obs, _, terminated, truncated, info = env.step(action)
             done = terminated or truncated

@@ -10,6 +10,7 @@ the heading frame (:mod:`skygrip_env.frames`) by default.
 
 from __future__ import annotations
 
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -123,11 +124,11 @@ class TorchPolicyAgent(SB3Predict):
         self.hold_margin = self.inputs.hold_margin
         self.history = self.inputs.history
         self.stateless = self.history == 0
-        self._past: list[np.ndarray] = []
+        self._past: deque[np.ndarray] | None = None
         self._torch = require_torch()
 
     def reset(self, seed: int | None = None) -> None:
-        self._past = []
+        self._past = None
 
     def act(self, obs) -> np.ndarray:
         if isinstance(obs, dict):
@@ -136,9 +137,10 @@ class TorchPolicyAgent(SB3Predict):
         if self.hold_margin:
             obs = aim_short(obs, self.hold_margin)
         if self.history:
-            self._past = (self._past or [obs] * self.history)[-self.history:] + [obs]
+            if self._past is None:  # an episode's start: its first observation stands in for the past
+                self._past = deque([obs] * self.history, maxlen=self.history + 1)
+            self._past.append(obs)
             state = prepare_states(np.stack(self._past)[None], self.obs_frame, self.fine_features)
-            self._past.pop(0)
         else:
             state = prepare_states(obs[None], self.obs_frame, self.fine_features)
         with self._torch.no_grad():
